@@ -1,0 +1,12 @@
+# `retarget`, the command-line front end: a thin layer over the engine's public headers.
+find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
+file(GLOB RETARGET_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(retarget ${RETARGET_CLI_SOURCES})
+target_include_directories(retarget SYSTEM PRIVATE ${CLI11_INCLUDE_DIR})
+target_link_libraries(retarget PRIVATE retarget_core nlohmann_json::nlohmann_json)
+target_compile_options(retarget PRIVATE ${RETARGET_WARNINGS})
+if(RETARGET_CUDA_ENABLED)
+  target_link_libraries(retarget PRIVATE retarget_cuda)
+  target_compile_definitions(retarget PRIVATE RETARGET_HAVE_CUDA=1)
+endif()
+install(TARGETS retarget RUNTIME DESTINATION bin)

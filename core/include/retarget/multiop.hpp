@@ -1,0 +1,35 @@
+// F-MultiOp (Dong, Bao, Zhang, Paul, JCST 2012; DESIGN.md stage 4): chooses how much of a resize
+// each operator (crop, seam carving, homogeneous scaling) takes by minimizing a cost that mixes the
+// significance the operators remove or distort and the change of the dominant colours, and
+// returns the chosen sequence as an OpPlan.
+#pragma once
+
+#include "retarget/image.hpp"
+#include "retarget/op_plan.hpp"
+#include "retarget/progress.hpp"
+#include "retarget/seam_carving.hpp"
+
+namespace retarget {
+
+enum class Method { scale, crop, seam, multiop };
+
+struct MultiOpOptions {
+  SeamOptions seams;
+  int search_steps = 8;          // the amounts are searched in steps of 1/search_steps of the change
+  int search_max_side = 256;     // the search evaluates candidates on a copy at most this large
+  double energy_weight = 1.0;    // weight of the significance term against the colour term
+  double scale_distortion = 0.5; // significance lost per pixel of scaling, relative to removal
+  int dominant_colours = 8;      // size of the dominant colour descriptor's palette
+};
+
+// Plans a resize of `image` (with its 1-channel f32 `significance` of the same size) to
+// target_width x target_height with one method. Both axes may change; each may shrink or enlarge
+// (enlarging seams insert at most 2x per step, larger factors take several steps).
+// Throws Error(usage) for a target outside 1..4x the source on either axis or a method that cannot
+// reach it (crop cannot enlarge); Error(cancelled) when job.stop is triggered.
+OpPlan plan_retarget(const Image& image, const Image& significance, int target_width, int target_height,
+                     Method method, const MultiOpOptions& options = {}, const JobControl& job = {});
+
+const char* to_string(Method method);
+
+}  // namespace retarget

@@ -1,0 +1,48 @@
+// Seam carving with forward energy (Rubinstein, Shamir, Avidan 2008) on a significance map:
+// the seam-removal and seam-insertion operator of F-MultiOp. Works on vertical seams (changing
+// the width); callers transpose for horizontal ones.
+#pragma once
+
+#include <vector>
+
+#include "retarget/image.hpp"
+#include "retarget/progress.hpp"
+
+namespace retarget {
+
+// A vertical seam: seam[y] is the x of the pixel it passes in row y; |seam[y] - seam[y-1]| <= 1.
+using Seam = std::vector<int>;
+
+// How replayed pixels are produced: `linear` averages (photos, coordinate images), `nearest`
+// copies a neighbour (masks, labels) so no new values appear.
+enum class Resample { linear, nearest };
+
+struct SeamOptions {
+  // Cost of a pixel = significance_weight * significance + forward-energy cost of the edges the
+  // removal creates (intensities in [0,1]). 1 and 0 in the map are hard protect/discard.
+  float significance_weight = 4.0f;
+  bool forward_energy = true;
+};
+
+// Finds `count` seams removed one after another from an image of width W (0 <= count < W); seam i
+// is in the coordinates of the image left after removing seams 0..i-1. `image` gives the
+// intensities for forward energy (any channel count), `significance` is 1-channel f32 of the same
+// size. Protected pixels (significance >= 1) are crossed only when no seam can avoid them;
+// discarded ones (<= 0) are taken first. Reports Progress{stage "seams"} and honours cancellation.
+// Throws Error(usage) for mismatched sizes or count out of range.
+std::vector<Seam> find_seams(const Image& image, const Image& significance, int count,
+                             const SeamOptions& options = {}, const JobControl& job = {});
+
+// Removes sequential seams (as returned by find_seams) from any image of the same size.
+Image remove_seams(const Image& image, const std::vector<Seam>& sequential);
+
+// Maps sequential seams back to the coordinates of the image they were found on: the result is
+// `count` seams of that image, pairwise disjoint in every row. Used for insertion.
+std::vector<Seam> seams_in_source(const std::vector<Seam>& sequential, int width);
+
+// Inserts one new column next to every pixel of the (source-coordinate, disjoint) seams: the new
+// pixel is the average of the seam pixel and its right neighbour (linear) or a copy of the seam
+// pixel (nearest). The width grows by seams.size(), which must not exceed the width (at most 2x).
+Image insert_seams(const Image& image, const std::vector<Seam>& source_seams, Resample mode);
+
+}  // namespace retarget

@@ -1,0 +1,37 @@
+# Test suites (GoogleTest, one ctest entry per test case) and benchmarks.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Where tests find the bundled samples and, when present, the shared evaluation photos.
+set(RETARGET_TEST_DEFINITIONS
+    RETARGET_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    RETARGET_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/resources/samples"
+    RETARGET_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+
+file(GLOB RETARGET_CORE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
+add_executable(retarget_core_tests ${RETARGET_CORE_TEST_SOURCES})
+target_link_libraries(retarget_core_tests PRIVATE retarget_core retarget_core_private GTest::gtest_main)
+pkg_check_modules(TEST_EXIF REQUIRED IMPORTED_TARGET libexif)
+target_link_libraries(retarget_core_tests PRIVATE PkgConfig::TEST_EXIF)
+target_compile_definitions(retarget_core_tests PRIVATE ${RETARGET_TEST_DEFINITIONS})
+target_compile_options(retarget_core_tests PRIVATE ${RETARGET_WARNINGS})
+gtest_discover_tests(retarget_core_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
+
+file(GLOB RETARGET_CLI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+add_executable(retarget_cli_tests ${RETARGET_CLI_TEST_SOURCES})
+target_link_libraries(retarget_cli_tests PRIVATE retarget_core retarget_core_private GTest::gtest_main)
+target_compile_definitions(retarget_cli_tests PRIVATE ${RETARGET_TEST_DEFINITIONS}
+                                                      RETARGET_CLI_PATH="$<TARGET_FILE:retarget>")
+target_compile_options(retarget_cli_tests PRIVATE ${RETARGET_WARNINGS})
+add_dependencies(retarget_cli_tests retarget)
+gtest_discover_tests(retarget_cli_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
+
+if(RETARGET_CUDA_ENABLED)
+  add_executable(retarget_cuda_tests ${CMAKE_CURRENT_SOURCE_DIR}/cuda/test_device.cpp)
+  target_link_libraries(retarget_cuda_tests PRIVATE retarget_cuda GTest::gtest_main)
+  gtest_discover_tests(retarget_cuda_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
+endif()
+
+if(RETARGET_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
