@@ -12,6 +12,8 @@ find_package(PNG REQUIRED)
 find_package(TIFF REQUIRED)
 pkg_check_modules(WEBP REQUIRED IMPORTED_TARGET libwebp libwebpmux libwebpdemux)
 pkg_check_modules(EXIF REQUIRED IMPORTED_TARGET libexif)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)  # Boost.Graph is header-only for the max-flow we use
 
 
 file(GLOB RETARGET_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
@@ -21,7 +23,7 @@ target_include_directories(retarget_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
 target_include_directories(retarget_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIR})
 target_link_libraries(retarget_core
   PRIVATE ${OpenCV_IMGPROC_LIBRARY} ${OpenCV_CORE_LIBRARY} JPEG::JPEG PNG::PNG TIFF::TIFF
-          PkgConfig::WEBP PkgConfig::EXIF nlohmann_json::nlohmann_json
+          PkgConfig::WEBP PkgConfig::EXIF nlohmann_json::nlohmann_json Eigen3::Eigen Boost::headers
   PUBLIC Threads::Threads)
 target_compile_options(retarget_core PRIVATE ${RETARGET_WARNINGS})
 target_compile_definitions(retarget_core PUBLIC RETARGET_VERSION="${PROJECT_VERSION}")
@@ -30,4 +32,5 @@ target_compile_definitions(retarget_core PUBLIC RETARGET_VERSION="${PROJECT_VERS
 add_library(retarget_core_private INTERFACE)
 target_include_directories(retarget_core_private INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(retarget_core_private SYSTEM INTERFACE ${OpenCV_INCLUDE_DIR})
-target_link_libraries(retarget_core_private INTERFACE retarget_core ${OpenCV_IMGPROC_LIBRARY} ${OpenCV_CORE_LIBRARY})
+target_link_libraries(retarget_core_private INTERFACE retarget_core ${OpenCV_IMGPROC_LIBRARY} ${OpenCV_CORE_LIBRARY}
+                                                Eigen3::Eigen Boost::headers)

@@ -19,7 +19,7 @@ gtest_discover_tests(retarget_core_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEO
 
 file(GLOB RETARGET_CLI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(retarget_cli_tests ${RETARGET_CLI_TEST_SOURCES})
-target_link_libraries(retarget_cli_tests PRIVATE retarget_core retarget_core_private GTest::gtest_main)
+target_link_libraries(retarget_cli_tests PRIVATE retarget_core GTest::gtest_main PkgConfig::TEST_EXIF nlohmann_json::nlohmann_json)
 target_compile_definitions(retarget_cli_tests PRIVATE ${RETARGET_TEST_DEFINITIONS}
                                                       RETARGET_CLI_PATH="$<TARGET_FILE:retarget>")
 target_compile_options(retarget_cli_tests PRIVATE ${RETARGET_WARNINGS})

@@ -1,2 +1,162 @@
-// Temporary entry point while the CLI is written.
-int main() { return 0; }
+// `retarget`: the command-line front end. Parses options, runs the command on the main thread with
+// a stop_token that a SIGINT watcher thread triggers, and maps errors to exit codes:
+// 0 success, 2 usage error, 3 bad input (unreadable/corrupt/unsupported/too large image, impossible
+// size), 4 internal error (including failed writes), 130 interrupted.
+#include <signal.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <stop_token>
+#include <string>
+#include <thread>
+
+#include "commands.hpp"
+#include "retarget/error.hpp"
+
+#ifdef RETARGET_HAVE_CUDA
+#include "retarget_cuda/device.hpp"
+#endif
+
+namespace {
+
+constexpr int kExitUsage = 2;
+constexpr int kExitBadInput = 3;
+constexpr int kExitInternal = 4;
+constexpr int kExitInterrupted = 130;
+
+std::string version_text() {
+  std::string text = std::string("retarget ") + RETARGET_VERSION;
+#ifdef RETARGET_HAVE_CUDA
+  const retarget_cuda::DeviceInfo gpu = retarget_cuda::probe_device();
+  text += gpu.available ? "\nCUDA device: " + gpu.name : "\nCUDA: built in, no usable device (" + gpu.reason + ")";
+#else
+  text += "\nCUDA: not built in";
+#endif
+  return text;
+}
+
+// Blocks SIGINT/SIGTERM in every thread and turns them into a stop request from one watcher
+// thread (sigwait), so no work happens inside a signal handler.
+class SignalStop {
+ public:
+  SignalStop() {
+    sigemptyset(&set_);
+    sigaddset(&set_, SIGINT);
+    sigaddset(&set_, SIGTERM);
+    sigaddset(&set_, SIGUSR2);  // our own wake-up call at exit
+    pthread_sigmask(SIG_BLOCK, &set_, nullptr);
+    watcher_ = std::jthread([this](std::stop_token) {
+      int sig = 0;
+      if (sigwait(&set_, &sig) == 0 && sig != SIGUSR2) source_.request_stop();
+    });
+  }
+  ~SignalStop() {
+    // Wake the watcher with the signal it treats as "exit" so the jthread can be joined.
+    pthread_kill(watcher_.native_handle(), SIGUSR2);
+  }
+  std::stop_token token() const { return source_.get_token(); }
+  bool interrupted() const { return source_.stop_requested(); }
+
+ private:
+  sigset_t set_{};
+  std::stop_source source_;
+  std::jthread watcher_;
+};
+
+int exit_code_for(const retarget::Error& e) {
+  switch (e.kind()) {
+    case retarget::ErrorKind::usage: return kExitUsage;
+    case retarget::ErrorKind::bad_input: return kExitBadInput;
+    case retarget::ErrorKind::cancelled: return kExitInterrupted;
+    case retarget::ErrorKind::io:
+    case retarget::ErrorKind::internal: return kExitInternal;
+  }
+  return kExitInternal;
+}
+
+void add_input_options(CLI::App& app, retarget::cli::InputOptions& in) {
+  app.add_option("--tmask", in.tmask, "Use this T-region mask (non-zero = texture) instead of detecting it");
+  app.add_option("--tmask-add", in.tmask_add, "Mask of pixels to add to the detected T-region");
+  app.add_option("--tmask-remove", in.tmask_remove, "Mask of pixels to remove from the T-region");
+  app.add_option("--protect", in.protect, "Mask of pixels to keep (significance 1)");
+  app.add_option("--discard", in.discard, "Mask of pixels to remove first (significance 0)");
+  app.add_option("--significance", in.significance,
+                 "8-bit map replacing the computed significance: 255 = protect, 0 = remove first");
+  app.add_option("--dump-dir", in.dump_dir, "Write every intermediate image here");
+  app.add_option("--report", in.report, "Write per-stage times, sizes and methods as JSON");
+  app.add_option("--max-megapixels", in.max_megapixels, "Refuse photos larger than this")->capture_default_str();
+  app.add_flag("-q,--quiet", in.quiet, "No progress output");
+  app.add_flag("--overwrite", in.overwrite, "Replace existing output files (also the input itself)");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  retarget::cli::RetargetOptions opt;
+  retarget::cli::InputOptions analyze_opt;
+  std::string width, height;
+
+  CLI::App app{"Resize photos to a new aspect ratio by re-synthesizing their textures (content-aware retargeting).\n"
+               "  retarget IN -o OUT --width 50%\n"
+               "  retarget analyze IN --dump-dir DIR",
+               "retarget"};
+  app.set_version_flag("--version", version_text);
+  app.add_option("input", opt.in.input, "Photo to resize (JPEG, PNG, TIFF or WebP)");
+  app.add_option("-o,--output", opt.output, "Where to write the result (format from the extension)");
+  app.add_option("--width", width, "Target width: pixels (640) or percent of the source (50%); default unchanged");
+  app.add_option("--height", height, "Target height: pixels or percent; default unchanged");
+  app.add_option("--method", opt.method, "synthesis, multiop, seam, scale or crop")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"scale", "crop", "seam", "multiop", "synthesis"}));
+  app.add_option("--backend", opt.backend, "Synthesis backend: auto, cpu or cuda")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
+  app.add_option("--plan-out", opt.plan_out, "Write the operator plan (crop, seams, scaling) as JSON");
+  app.add_option("--jpeg-quality", opt.jpeg_quality, "JPEG/WebP quality 1..100 (100 = lossless WebP)")
+      ->capture_default_str();
+  add_input_options(app, opt.in);
+
+  CLI::App* analyze = app.add_subcommand("analyze", "Detect the T-region and the significance map, dump every map");
+  analyze->add_option("input", analyze_opt.input, "Photo to analyze")->required();
+  add_input_options(*analyze, analyze_opt);
+
+  try {
+    app.parse(argc, argv);
+    if (!*analyze) {
+      if (opt.in.input.empty()) throw CLI::RequiredError("input");
+      if (opt.output.empty()) throw CLI::RequiredError("--output");
+    }
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "retarget: %s (see --help)\n", e.what());
+    return kExitUsage;
+  }
+
+  SignalStop signals;
+  try {
+    retarget::JobControl job;
+    job.stop = signals.token();
+    if (*analyze) {
+      retarget::cli::run_analyze(analyze_opt, job);
+      return 0;
+    }
+    if (!width.empty()) opt.width = retarget::cli::parse_size(width, "width");
+    if (!height.empty()) opt.height = retarget::cli::parse_size(height, "height");
+    retarget::cli::run_retarget(opt, retarget::cpu_only_backends(), job);
+    return 0;
+  } catch (const retarget::Error& e) {
+    if (e.kind() == retarget::ErrorKind::cancelled || signals.interrupted()) {
+      std::fprintf(stderr, "%sretarget: interrupted, nothing written\n", isatty(2) ? "\n" : "");
+      return kExitInterrupted;
+    }
+    std::fprintf(stderr, "retarget: %s\n", e.what());
+    return exit_code_for(e);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "retarget: internal error: %s\n", e.what());
+    return kExitInternal;
+  }
+}

@@ -1,2 +1,281 @@
+// End-to-end tests of the `retarget` command on the bundled samples: sizes, methods, outputs,
+// metadata, every exit status, and interruption.
 #include <gtest/gtest.h>
-TEST(Cli, Placeholder) {}
+#include <libexif/exif-data.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "cli_runner.hpp"
+#include "retarget/exif.hpp"
+#include "retarget/io.hpp"
+
+namespace fs = std::filesystem;
+using cli_test::run;
+
+namespace {
+
+const fs::path kSamples = RETARGET_SAMPLES_DIR;
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("retarget_cli_" + std::to_string(getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path path(const std::string& name) const { return dir_ / name; }
+  // Files in the temporary directory (to check that failures leave nothing behind).
+  std::vector<std::string> files() const {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir_)) names.push_back(e.path().filename().string());
+    return names;
+  }
+  fs::path dir_;
+};
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+// A small but well-formed ICC header (v2, display class, RGB, XYZ PCS) with an empty tag table:
+// enough for every codec to embed and for readers to recognize.
+std::vector<std::uint8_t> tiny_icc() {
+  std::vector<std::uint8_t> icc(132, 0);
+  auto put32 = [&](std::size_t at, std::uint32_t v) {
+    for (int i = 0; i < 4; ++i) icc[at + i] = static_cast<std::uint8_t>(v >> (24 - 8 * i));
+  };
+  auto put4 = [&](std::size_t at, const char* s) {
+    for (int i = 0; i < 4; ++i) icc[at + i] = static_cast<std::uint8_t>(s[i]);
+  };
+  put32(0, static_cast<std::uint32_t>(icc.size()));
+  put32(8, 0x02100000);
+  put4(12, "mntr");
+  put4(16, "RGB ");
+  put4(20, "XYZ ");
+  put4(36, "acsp");
+  put32(128, 0);  // tag count
+  return icc;
+}
+
+// An EXIF block with Make, Model and the given orientation, made with libexif.
+std::vector<std::uint8_t> exif_block(const char* make, const char* model) {
+  ExifData* ed = exif_data_new();
+  exif_data_set_option(ed, EXIF_DATA_OPTION_FOLLOW_SPECIFICATION);
+  exif_data_set_data_type(ed, EXIF_DATA_TYPE_COMPRESSED);
+  exif_data_set_byte_order(ed, EXIF_BYTE_ORDER_INTEL);
+  exif_data_fix(ed);
+  auto set_ascii = [&](ExifTag tag, const char* text) {
+    ExifEntry* e = exif_entry_new();
+    exif_content_add_entry(ed->ifd[EXIF_IFD_0], e);
+    exif_entry_initialize(e, tag);
+    free(e->data);
+    e->components = std::strlen(text) + 1;
+    e->size = static_cast<unsigned>(e->components);
+    e->data = static_cast<unsigned char*>(malloc(e->size));
+    std::memcpy(e->data, text, e->size);
+    e->format = EXIF_FORMAT_ASCII;
+    exif_entry_unref(e);
+  };
+  set_ascii(EXIF_TAG_MAKE, make);
+  set_ascii(EXIF_TAG_MODEL, model);
+  unsigned char* buf = nullptr;
+  unsigned int size = 0;
+  exif_data_save_data(ed, &buf, &size);
+  std::vector<std::uint8_t> out(buf, buf + size);
+  free(buf);
+  exif_data_unref(ed);
+  return out;
+}
+
+std::string exif_ascii(const std::vector<std::uint8_t>& exif, ExifTag tag) {
+  ExifData* ed = exif_data_new_from_data(exif.data(), static_cast<unsigned>(exif.size()));
+  if (!ed) return {};
+  std::string value;
+  if (ExifEntry* e = exif_content_get_entry(ed->ifd[EXIF_IFD_0], tag)) {
+    char buf[256];
+    value = exif_entry_get_value(e, buf, sizeof buf);
+  }
+  exif_data_unref(ed);
+  return value;
+}
+
+}  // namespace
+
+TEST_F(CliTest, HalvesTheWidthOfTheJpegSample) {
+  const auto r = run({(kSamples / "coffee.jpg").string(), "-o", path("out.jpg").string(), "--width", "50%", "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << "--quiet printed: " << r.err;
+  const retarget::Photo out = retarget::load_photo(path("out.jpg"));
+  EXPECT_EQ(out.pixels.width(), 250);
+  EXPECT_EQ(out.pixels.height(), 333);
+}
+
+TEST_F(CliTest, EveryMethodHitsTheExactSizeOnBothAxes) {
+  for (const char* method : {"scale", "crop", "seam", "multiop"}) {
+    const auto out = path(std::string(method) + ".png");
+    const auto r = run({(kSamples / "chelsea_cat.png").string(), "-o", out.string(), "--width", "70%", "--height",
+                        "180", "--method", method, "-q"});
+    ASSERT_EQ(r.exit_code, 0) << method << ": " << r.err;
+    const retarget::Photo p = retarget::load_photo(out);
+    EXPECT_EQ(p.pixels.width(), 350) << method;
+    EXPECT_EQ(p.pixels.height(), 180) << method;
+  }
+}
+
+TEST_F(CliTest, EnlargesBeyondTwiceInSteps) {
+  const auto r = run({(kSamples / "dandelions.jpg").string(), "-o", path("wide.png").string(), "--width", "250%",
+                      "--method", "seam", "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const retarget::Photo p = retarget::load_photo(path("wide.png"));
+  EXPECT_EQ(p.pixels.width(), 1250);
+  EXPECT_EQ(p.pixels.height(), 281);
+}
+
+TEST_F(CliTest, WritesPlanReportAndDumps) {
+  const auto r = run({(kSamples / "coffee.jpg").string(), "-o", path("out.jpg").string(), "--width", "300",
+                      "--plan-out", path("plan.json").string(), "--report", path("report.json").string(),
+                      "--dump-dir", path("dump").string(), "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto plan = nlohmann::json::parse(read_file(path("plan.json")));
+  EXPECT_EQ(plan["source"]["width"], 500);
+  EXPECT_EQ(plan["target"]["width"], 300);
+  EXPECT_FALSE(plan["ops"].empty());
+  const auto report = nlohmann::json::parse(read_file(path("report.json")));
+  EXPECT_EQ(report["output"]["width"], 300);
+  EXPECT_EQ(report["method"], "multiop");
+  std::vector<std::string> stages;
+  for (const auto& s : report["stages"]) {
+    stages.push_back(s["stage"]);
+    EXPECT_GE(s["ms"].get<double>(), 0.0);
+  }
+  for (const char* s : {"load", "significance", "plan", "replay", "save"})
+    EXPECT_NE(std::find(stages.begin(), stages.end(), s), stages.end()) << s;
+  for (const char* f : {"significance.png", "seams.png", "result.png"}) {
+    const retarget::Photo d = retarget::load_photo(path("dump") / f);
+    EXPECT_EQ(d.pixels.width(), std::string(f) == "result.png" ? 300 : 500) << f;
+  }
+}
+
+TEST_F(CliTest, IccAndExifSurviveARetarget) {
+  retarget::Photo in = retarget::load_photo(kSamples / "coffee.jpg");
+  in.icc = tiny_icc();
+  in.exif = exif_block("RetargetTestCam", "Model 7");
+  retarget::save_photo(path("tagged.jpg"), in);
+  for (const char* ext : {".jpg", ".png", ".tif", ".webp"}) {
+    const auto out = path(std::string("out") + ext);
+    const auto r = run({path("tagged.jpg").string(), "-o", out.string(), "--width", "320", "-q"});
+    ASSERT_EQ(r.exit_code, 0) << ext << ": " << r.err;
+    const retarget::Photo p = retarget::load_photo(out);
+    EXPECT_EQ(p.pixels.width(), 320) << ext;
+    EXPECT_EQ(p.icc, in.icc) << ext;
+    EXPECT_EQ(exif_ascii(p.exif, EXIF_TAG_MAKE), "RetargetTestCam") << ext;
+    EXPECT_EQ(exif_ascii(p.exif, EXIF_TAG_MODEL), "Model 7") << ext;
+    EXPECT_EQ(retarget::exif_orientation(p.exif), 1) << ext;
+  }
+}
+
+TEST_F(CliTest, UsageErrorsExitWith2AndOneLine) {
+  const std::string in = (kSamples / "coffee.jpg").string();
+  const std::vector<std::vector<std::string>> cases = {
+      {in},                                                     // no -o
+      {in, "-o", path("a.jpg").string(), "--frobnicate"},       // unknown option
+      {in, "-o", path("a.jpg").string(), "--width", "abc"},     // not a size
+      {in, "-o", path("a.jpg").string(), "--width", "12.5"},    // fractional pixels
+      {in, "-o", path("a.jpg").string(), "--method", "magic"},  // unknown method
+      {in, "-o", path("a.bmp").string(), "--width", "50%"},     // unknown output format
+      {in, "-o", path("a.jpg").string(), "--jpeg-quality", "0"},
+  };
+  for (const auto& args : cases) {
+    const auto r = run(args);
+    EXPECT_EQ(r.exit_code, 2) << args.back() << ": " << r.err;
+    EXPECT_EQ(cli_test::line_count(r.err), 1) << r.err;
+  }
+  EXPECT_TRUE(files().empty());
+}
+
+TEST_F(CliTest, RefusesToOverwriteWithoutPermission) {
+  const auto out = path("exists.jpg");
+  std::ofstream(out) << "keep me";
+  auto r = run({(kSamples / "coffee.jpg").string(), "-o", out.string(), "--width", "50%"});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--overwrite"), std::string::npos) << r.err;
+  EXPECT_EQ(read_file(out), "keep me");
+  r = run({(kSamples / "coffee.jpg").string(), "-o", out.string(), "--width", "50%", "--overwrite", "-q"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(retarget::load_photo(out).pixels.width(), 250);
+}
+
+TEST_F(CliTest, NeverReplacesTheInputUnlessAsked) {
+  fs::copy_file(kSamples / "coffee.jpg", path("in.jpg"));
+  const std::string before = read_file(path("in.jpg"));
+  const auto r = run({path("in.jpg").string(), "-o", path("in.jpg").string(), "--width", "50%"});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(read_file(path("in.jpg")), before);
+}
+
+TEST_F(CliTest, BadInputExitsWith3AndLeavesNoFile) {
+  std::ofstream(path("text.jpg")) << "this is not a photo";
+  std::ofstream(path("empty.png"));
+  const std::string truncated = read_file(kSamples / "coffee.jpg").substr(0, 5000);
+  std::ofstream(path("cut.jpg"), std::ios::binary) << truncated;
+  const std::string in = (kSamples / "coffee.jpg").string();
+  const std::string out = path("out.jpg").string();
+  const std::vector<std::vector<std::string>> cases = {
+      {path("missing.jpg").string(), "-o", out, "--width", "50%"},
+      {path("text.jpg").string(), "-o", out, "--width", "50%"},
+      {path("empty.png").string(), "-o", out, "--width", "50%"},
+      {path("cut.jpg").string(), "-o", out, "--width", "50%"},
+      {in, "-o", out, "--width", "0"},       // impossible size
+      {in, "-o", out, "--width", "5000%"},  // beyond 4x
+      {in, "-o", out, "--height", "0%"},
+      {in, "-o", out, "--width", "120%", "--method", "crop"},  // crop cannot enlarge
+      {in, "-o", out, "--max-megapixels", "0.1"},              // too large for the limit
+      {in, "-o", out, "--significance", path("text.jpg").string()},
+  };
+  for (const auto& args : cases) {
+    const auto r = run(args);
+    EXPECT_EQ(r.exit_code, 3) << args[0] << " " << args.back() << ": " << r.err;
+    EXPECT_EQ(cli_test::line_count(r.err), 1) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << args.back();
+  }
+}
+
+TEST_F(CliTest, UnwritableOutputExitsWith4AndLeavesNothing) {
+  const auto r = run({(kSamples / "coffee.jpg").string(), "-o", path("no/such/dir/out.jpg").string(), "--width",
+                      "50%", "-q"});
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_EQ(cli_test::line_count(r.err), 1) << r.err;
+  EXPECT_FALSE(fs::exists(path("no")));
+}
+
+TEST_F(CliTest, HelpAndVersion) {
+  auto r = run({"--version"});
+  EXPECT_EQ(r.exit_code, 0);
+  r = run({"--help"});
+  EXPECT_EQ(r.exit_code, 0);
+}
+
+TEST_F(CliTest, SigintStopsWithinASecondAndWritesNothing) {
+  // A large enlargement by seam insertion runs for several seconds: interrupt it early.
+  const auto big = path("big.png");
+  auto r = run({(kSamples / "dandelions.jpg").string(), "-o", big.string(), "--width", "400%", "--height", "400%",
+                "--method", "scale", "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto out = path("out.jpg");
+  r = run({big.string(), "-o", out.string(), "--width", "40%", "--method", "seam", "-q"}, 700);
+  EXPECT_EQ(r.exit_code, 130) << r.err;
+  EXPECT_LT(r.seconds, 0.7 + 1.0);
+  EXPECT_FALSE(fs::exists(out));
+  for (const auto& f : files()) EXPECT_TRUE(f == "big.png") << "left behind: " << f;
+}

@@ -1,0 +1,53 @@
+// The CLI's commands as plain functions over parsed options, so main.cpp only parses, maps errors
+// to exit codes and handles SIGINT.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "retarget/pipeline.hpp"
+#include "retarget/progress.hpp"
+
+namespace retarget::cli {
+
+// A size given as pixels ("640") or a percentage of the source ("50%", "12.5%").
+struct SizeArg {
+  bool percent = false;
+  double value = 0.0;
+};
+
+// Parses "640" or "50%"; throws Error(usage) for anything else (negative, empty, "12px").
+SizeArg parse_size(const std::string& text, const char* what);
+// Resolves against the source dimension (rounded; range checks are the engine's).
+int resolve_size(const std::optional<SizeArg>& arg, int source);
+
+// Options shared by both commands: the input, its corrections and the analysis.
+struct InputOptions {
+  std::filesystem::path input;
+  std::filesystem::path tmask, tmask_add, tmask_remove, protect, discard;  // PNG masks, non-zero = apply
+  std::filesystem::path significance;  // replaces the computed significance
+  std::filesystem::path dump_dir, report;
+  bool quiet = false;
+  bool overwrite = false;
+  double max_megapixels = 200.0;
+};
+
+struct RetargetOptions {
+  InputOptions in;
+  std::filesystem::path output;
+  std::optional<SizeArg> width, height;
+  std::string method = "synthesis";
+  std::string backend = "auto";
+  std::filesystem::path plan_out;
+  int jpeg_quality = 95;
+};
+
+// `retarget IN -o OUT ...`: the whole pipeline. Throws retarget::Error.
+void run_retarget(const RetargetOptions& options, const BackendFactory& backends, const JobControl& job);
+
+// `retarget analyze IN --dump-dir DIR`: T-region detection and significance only, every map dumped.
+void run_analyze(const InputOptions& options, const JobControl& job);
+
+}  // namespace retarget::cli

@@ -1,0 +1,213 @@
+// The engine's one door for the editor and the CLI: a Pipeline holds the stage results of one photo
+// and recomputes only what an edit invalidated; a PipelineWorker runs it on a worker thread and
+// hands progress, previews and results to the UI thread as events.
+//
+//   retarget::Pipeline p(retarget::load_photo("field.jpg"));
+//   p.set_target(1200, 800);
+//   p.run(job);                      // texture, significance, smoothing, plan, replay, synthesis, merge
+//   p.set_target(1000, 800);
+//   p.run(job);                      // plan and after only: the analysis is cached
+//
+// Dependencies (a change invalidates its stage and everything below it):
+//   texture      <- the photo, texture options
+//   tmask        <- texture, T strokes / T masks
+//   significance <- tmask, saliency options, protect/discard strokes / masks, --significance map
+//   smoothing    <- the photo, smoothing options           (only for multiop and synthesis)
+//   plan         <- significance, smoothing, target size, method, multiop options
+//   replay       <- plan                                   (initial result, T-mask', BackwardMap)
+//   synthesis    <- replay, synthesis options, backend     (only for synthesis)
+//   merge        <- synthesis, merge options
+#pragma once
+
+#include <array>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <stop_token>
+#include <string>
+#include <thread>
+#include <variant>
+#include <vector>
+
+#include "retarget/image.hpp"
+#include "retarget/io.hpp"
+#include "retarget/merge.hpp"
+#include "retarget/multiop.hpp"
+#include "retarget/op_plan.hpp"
+#include "retarget/progress.hpp"
+#include "retarget/saliency.hpp"
+#include "retarget/smoothing.hpp"
+#include "retarget/strokes.hpp"
+#include "retarget/synthesis.hpp"
+#include "retarget/texture.hpp"
+
+namespace retarget {
+
+enum class ResizeMethod { scale, crop, seam, multiop, synthesis };
+enum class BackendChoice { automatic, cpu, cuda };
+
+const char* to_string(ResizeMethod m);
+const char* to_string(BackendChoice b);
+// Parse "scale" | "crop" | "seam" | "multiop" | "synthesis" and "auto" | "cpu" | "cuda";
+// throw Error(usage) otherwise.
+ResizeMethod parse_resize_method(const std::string& name);
+BackendChoice parse_backend(const std::string& name);
+
+enum class Stage { texture, tmask, significance, smoothing, plan, replay, synthesis, merge };
+constexpr int kStageCount = 8;
+const char* to_string(Stage s);
+
+// Options of every stage; the defaults are the paper's (see each stage's header).
+struct PipelineOptions {
+  TextureOptions texture;
+  SaliencyOptions saliency;
+  SmoothingOptions smoothing;
+  MultiOpOptions multiop;
+  SynthesisOptions synthesis;
+  MergeOptions merge;
+};
+
+// The user's corrections. Masks are photo-sized 1-channel u8 (non-zero = apply) or empty; strokes
+// are applied after the masks, in order. `significance` replaces the computed significance map
+// (photo-sized, 1-channel f32 in [0,1]) when not empty.
+struct PipelineEdits {
+  Image tmask;  // replaces the detected T-mask when not empty (0/255)
+  Image tmask_add, tmask_remove, protect, discard;
+  Image significance;
+  std::vector<Stroke> strokes;
+};
+
+// Chooses the synthesis backend; the CLI and the editor install one that knows about CUDA.
+// `note` receives a line for the user when the choice falls back ("no CUDA device: using the CPU").
+// Throws Error(usage) when the choice cannot be honoured (cuda asked for, none available).
+using BackendFactory = std::function<std::unique_ptr<SynthesisBackend>(BackendChoice, std::string& note)>;
+BackendFactory cpu_only_backends();
+
+// Shared, immutable stage results (cheap to copy, safe to hand to another thread).
+struct PipelineResults {
+  using ImagePtr = std::shared_ptr<const Image>;
+  // analysis resolution (long side <= options.texture.analysis_max_side)
+  ImagePtr reliability, tmask_raw, superpixel_labels, texture_saliency, global_saliency;
+  // photo resolution
+  ImagePtr tmask, significance, smoothed;
+  // target resolution
+  std::shared_ptr<const OpPlan> plan;
+  ImagePtr initial, tmask_out, backward_map, before_merge, result;
+  std::vector<ImagePtr> levels;  // the last iteration of each synthesis level, coarsest first
+  std::shared_ptr<const SynthesisResult> synthesis;  // levels' reports (output moved out)
+  std::string global_method;  // "manifold_ranking" or "hierarchical"
+  std::string backend;        // the synthesis backend that ran, e.g. "cpu"
+  std::string note;           // a line for the user, e.g. a backend fallback
+  TextureTimings texture_ms;
+};
+
+struct StageStats {
+  int runs = 0;        // how many times the stage was computed in this pipeline's life
+  double last_ms = 0;  // wall time of the last run
+  bool valid = false;  // its result is current
+};
+
+class Pipeline {
+ public:
+  // Throws Error(usage) for an empty photo.
+  explicit Pipeline(Photo photo, BackendFactory backends = cpu_only_backends());
+
+  const Photo& photo() const { return photo_; }
+  // 0 = unchanged. Ranges are checked by run() (1..4x the source per axis).
+  void set_target(int width, int height);
+  void set_method(ResizeMethod method);
+  void set_backend(BackendChoice backend);
+  void set_options(const PipelineOptions& options);  // invalidates everything
+  void set_edits(PipelineEdits edits);                // invalidates tmask or significance and after
+  void set_strokes(std::vector<Stroke> strokes);      // the same for strokes only
+
+  int target_width() const;
+  int target_height() const;
+  ResizeMethod method() const { return method_; }
+
+  // Computes every invalid stage the method needs, in order. Blocking: call it from a worker.
+  // Reports Progress and synthesis Previews; throws Error (usage/bad_input for impossible sizes
+  // or mismatched masks, cancelled when job.stop is triggered — the stages finished so far stay
+  // cached, the interrupted one is recomputed next time).
+  void run(const JobControl& job, const PreviewSink& preview = {});
+  // The same, stopping after stage `last` (e.g. Stage::significance for an analysis only).
+  void run_until(Stage last, const JobControl& job, const PreviewSink& preview = {});
+
+  const PipelineResults& results() const { return results_; }
+  const StageStats& stats(Stage s) const { return stats_[static_cast<int>(s)]; }
+
+ private:
+  void invalidate_from(Stage s);
+  bool needs(Stage s) const;
+  void run_stage(Stage s, const JobControl& job, const PreviewSink& preview);
+
+  Photo photo_;
+  Image photo_f32_;  // RGB or grey f32 copy used by the stages
+  BackendFactory backends_;
+  PipelineOptions options_;
+  PipelineEdits edits_;
+  int target_width_ = 0, target_height_ = 0;
+  ResizeMethod method_ = ResizeMethod::synthesis;
+  BackendChoice backend_ = BackendChoice::automatic;
+  std::array<StageStats, kStageCount> stats_{};
+  PipelineResults results_;
+  TextureMaps texture_;  // kept whole for dumps
+};
+
+// ---- Running on a worker thread -------------------------------------------------------------
+
+// A job is plain data copied when it starts.
+struct PipelineJob {
+  std::uint64_t generation = 0;  // chosen by the caller; events carry it so stale ones can be dropped
+  int target_width = 0, target_height = 0;
+  ResizeMethod method = ResizeMethod::synthesis;
+  BackendChoice backend = BackendChoice::automatic;
+  std::vector<Stroke> strokes;
+};
+
+struct PipelineEvent {
+  enum class Kind { progress, preview, finished, failed, cancelled };
+  Kind kind = Kind::progress;
+  std::uint64_t generation = 0;
+  Progress progress;
+  Preview preview;
+  PipelineResults results;  // finished: a snapshot
+  std::array<StageStats, kStageCount> stats{};
+  std::string error;        // failed: the one-line message
+};
+
+// Owns a Pipeline and one worker thread. submit() cancels the running job (it stops within
+// ~100 ms) and queues the new one; the UI thread calls drain() once per frame. `wake` is called on
+// the worker after an event is queued (the editor passes glfwPostEmptyEvent).
+class PipelineWorker {
+ public:
+  PipelineWorker(Photo photo, std::function<void()> wake = {}, BackendFactory backends = cpu_only_backends());
+  ~PipelineWorker();  // cancels and joins
+  PipelineWorker(const PipelineWorker&) = delete;
+  PipelineWorker& operator=(const PipelineWorker&) = delete;
+
+  void submit(PipelineJob job);
+  void cancel();  // stops the running job, if any
+  std::vector<PipelineEvent> drain();
+  bool busy() const;
+
+ private:
+  void loop(std::stop_token stop);
+  void push(PipelineEvent e);
+
+  std::unique_ptr<Pipeline> pipeline_;
+  std::function<void()> wake_;
+  mutable std::mutex mutex_;
+  std::condition_variable_any cv_;
+  std::optional<PipelineJob> pending_;
+  std::stop_source job_stop_;
+  bool running_ = false;
+  std::deque<PipelineEvent> events_;
+  std::jthread thread_;  // last: joins before the members above are destroyed
+};
+
+}  // namespace retarget

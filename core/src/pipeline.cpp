@@ -1,0 +1,486 @@
+// The pipeline: stage results cached by what they depend on, computed in order on demand.
+#include "retarget/pipeline.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <opencv2/imgproc.hpp>
+
+#include "cv_bridge.hpp"
+#include "retarget/error.hpp"
+
+namespace retarget {
+namespace {
+
+constexpr std::array<const char*, kStageCount> kStageNames = {"texture", "tmask", "significance", "smoothing",
+                                                              "plan",    "replay", "synthesis",   "merge"};
+
+bool same_image(const Image& a, const Image& b) {
+  return a.width() == b.width() && a.height() == b.height() && a.channels() == b.channels() &&
+         a.type() == b.type() && std::memcmp(a.data(), b.data(), a.size_bytes()) == 0;
+}
+
+bool is_t_tool(const Stroke& s) { return s.tool == StrokeTool::tmask_add || s.tool == StrokeTool::tmask_remove; }
+
+bool same_stroke(const Stroke& a, const Stroke& b) {
+  if (a.tool != b.tool || a.radius != b.radius || a.hardness != b.hardness || a.points.size() != b.points.size())
+    return false;
+  for (std::size_t i = 0; i < a.points.size(); ++i)
+    if (a.points[i].x != b.points[i].x || a.points[i].y != b.points[i].y) return false;
+  return true;
+}
+
+// The strokes of one family (T tools or significance tools), in order.
+bool same_strokes(const std::vector<Stroke>& a, const std::vector<Stroke>& b, bool t_family) {
+  std::vector<const Stroke*> fa, fb;
+  for (const auto& s : a)
+    if (is_t_tool(s) == t_family) fa.push_back(&s);
+  for (const auto& s : b)
+    if (is_t_tool(s) == t_family) fb.push_back(&s);
+  if (fa.size() != fb.size()) return false;
+  for (std::size_t i = 0; i < fa.size(); ++i)
+    if (!same_stroke(*fa[i], *fb[i])) return false;
+  return true;
+}
+
+void check_mask(const Image& m, const Photo& photo, const char* what) {
+  if (m.empty()) return;
+  if (m.width() != photo.pixels.width() || m.height() != photo.pixels.height())
+    throw Error(ErrorKind::bad_input, std::string(what) + " is " + std::to_string(m.width()) + "x" +
+                                          std::to_string(m.height()) + ", the photo is " +
+                                          std::to_string(photo.pixels.width()) + "x" +
+                                          std::to_string(photo.pixels.height()));
+  if (m.channels() != 1 || m.type() != SampleType::u8)
+    throw Error(ErrorKind::bad_input, std::string(what) + " must be a 1-channel 8-bit mask");
+}
+
+// Sets `value` wherever `mask` is non-zero.
+void paint_where(Image& target, const Image& mask, float value) {
+  if (mask.empty()) return;
+  for (int y = 0; y < target.height(); ++y) {
+    const std::uint8_t* m = mask.row<std::uint8_t>(y);
+    for (int x = 0; x < target.width(); ++x) {
+      if (!m[x]) continue;
+      if (target.type() == SampleType::u8)
+        target.row<std::uint8_t>(y)[x] = static_cast<std::uint8_t>(value);
+      else
+        target.row<float>(y)[x] = value;
+    }
+  }
+}
+
+Image resized(const Image& src, int w, int h, int interpolation) {
+  if (src.width() == w && src.height() == h) return src;
+  cv::Mat out;
+  cv::resize(detail::as_mat(src), out, cv::Size(w, h), 0, 0, interpolation);
+  return detail::to_image(out);
+}
+
+std::shared_ptr<const Image> share(Image img) { return std::make_shared<const Image>(std::move(img)); }
+
+// The synthesis works in RGB f32; bring its output back to the photo's channels and sample type,
+// carrying the replayed alpha over.
+Image to_photo_layout(const Image& rgb, const Image& initial) {
+  const int c = initial.channels();
+  Image out(rgb.width(), rgb.height(), c, SampleType::f32);
+  for (int y = 0; y < rgb.height(); ++y) {
+    const float* s = rgb.row<float>(y);
+    float* d = out.row<float>(y);
+    for (int x = 0; x < rgb.width(); ++x) {
+      if (c <= 2) {
+        d[c * x] = (s[3 * x] + s[3 * x + 1] + s[3 * x + 2]) / 3.0f;
+      } else {
+        for (int k = 0; k < 3; ++k) d[c * x + k] = s[3 * x + k];
+      }
+    }
+  }
+  if (c == 2 || c == 4) {
+    const Image a = convert(initial, SampleType::f32);
+    for (int y = 0; y < rgb.height(); ++y)
+      for (int x = 0; x < rgb.width(); ++x) out.row<float>(y)[c * x + c - 1] = a.row<float>(y)[c * x + c - 1];
+  }
+  return convert(out, initial.type());
+}
+
+}  // namespace
+
+const char* to_string(Stage s) { return kStageNames[static_cast<int>(s)]; }
+
+const char* to_string(ResizeMethod m) {
+  switch (m) {
+    case ResizeMethod::scale: return "scale";
+    case ResizeMethod::crop: return "crop";
+    case ResizeMethod::seam: return "seam";
+    case ResizeMethod::multiop: return "multiop";
+    case ResizeMethod::synthesis: return "synthesis";
+  }
+  return "synthesis";
+}
+
+const char* to_string(BackendChoice b) {
+  switch (b) {
+    case BackendChoice::automatic: return "auto";
+    case BackendChoice::cpu: return "cpu";
+    case BackendChoice::cuda: return "cuda";
+  }
+  return "auto";
+}
+
+ResizeMethod parse_resize_method(const std::string& name) {
+  for (ResizeMethod m : {ResizeMethod::scale, ResizeMethod::crop, ResizeMethod::seam, ResizeMethod::multiop,
+                         ResizeMethod::synthesis})
+    if (name == to_string(m)) return m;
+  throw Error(ErrorKind::usage, "method \"" + name + "\" is not one of scale, crop, seam, multiop, synthesis");
+}
+
+BackendChoice parse_backend(const std::string& name) {
+  for (BackendChoice b : {BackendChoice::automatic, BackendChoice::cpu, BackendChoice::cuda})
+    if (name == to_string(b)) return b;
+  throw Error(ErrorKind::usage, "backend \"" + name + "\" is not one of auto, cpu, cuda");
+}
+
+BackendFactory cpu_only_backends() {
+  return [](BackendChoice choice, std::string& note) -> std::unique_ptr<SynthesisBackend> {
+    if (choice == BackendChoice::cuda)
+      throw Error(ErrorKind::usage, "the CUDA backend is not available in this build");
+    note.clear();
+    return make_cpu_backend();
+  };
+}
+
+Pipeline::Pipeline(Photo photo, BackendFactory backends) : photo_(std::move(photo)), backends_(std::move(backends)) {
+  if (photo_.pixels.empty()) throw Error(ErrorKind::usage, "the pipeline needs a photo");
+  photo_f32_ = convert(photo_.pixels, SampleType::f32);
+}
+
+int Pipeline::target_width() const { return target_width_ > 0 ? target_width_ : photo_.pixels.width(); }
+int Pipeline::target_height() const { return target_height_ > 0 ? target_height_ : photo_.pixels.height(); }
+
+void Pipeline::invalidate_from(Stage s) {
+  // Stages run in enum order and each depends on the ones before it, except smoothing, which
+  // depends on the photo alone: an edit of the masks must not redo it.
+  for (int i = static_cast<int>(s); i < kStageCount; ++i)
+    if (i != static_cast<int>(Stage::smoothing) || s == Stage::smoothing) stats_[i].valid = false;
+}
+
+void Pipeline::set_target(int width, int height) {
+  if (width == target_width_ && height == target_height_) return;
+  target_width_ = width;
+  target_height_ = height;
+  invalidate_from(Stage::plan);
+}
+
+void Pipeline::set_method(ResizeMethod method) {
+  if (method == method_) return;
+  method_ = method;
+  invalidate_from(Stage::plan);
+}
+
+void Pipeline::set_backend(BackendChoice backend) {
+  if (backend == backend_) return;
+  backend_ = backend;
+  invalidate_from(Stage::synthesis);
+}
+
+void Pipeline::set_options(const PipelineOptions& options) {
+  options_ = options;
+  invalidate_from(Stage::texture);
+  invalidate_from(Stage::smoothing);
+}
+
+void Pipeline::set_edits(PipelineEdits edits) {
+  const bool t_changed = !same_image(edits.tmask, edits_.tmask) || !same_image(edits.tmask_add, edits_.tmask_add) ||
+                         !same_image(edits.tmask_remove, edits_.tmask_remove) ||
+                         !same_strokes(edits.strokes, edits_.strokes, true);
+  const bool s_changed = !same_image(edits.protect, edits_.protect) ||
+                         !same_image(edits.discard, edits_.discard) ||
+                         !same_image(edits.significance, edits_.significance) ||
+                         !same_strokes(edits.strokes, edits_.strokes, false);
+  edits_ = std::move(edits);
+  if (t_changed)
+    invalidate_from(Stage::tmask);
+  else if (s_changed)
+    invalidate_from(Stage::significance);
+}
+
+void Pipeline::set_strokes(std::vector<Stroke> strokes) {
+  PipelineEdits e = edits_;
+  e.strokes = std::move(strokes);
+  set_edits(std::move(e));
+}
+
+bool Pipeline::needs(Stage s) const {
+  switch (s) {
+    case Stage::texture:
+    case Stage::tmask:
+      // The T-mask feeds the saliency and the synthesis; scaling needs neither.
+      return method_ != ResizeMethod::scale && (edits_.significance.empty() || method_ == ResizeMethod::synthesis);
+    case Stage::significance: return method_ != ResizeMethod::scale;
+    case Stage::smoothing: return method_ == ResizeMethod::multiop || method_ == ResizeMethod::synthesis;
+    case Stage::plan:
+    case Stage::replay: return true;
+    case Stage::synthesis:
+    case Stage::merge: return method_ == ResizeMethod::synthesis;
+  }
+  return true;
+}
+
+void Pipeline::run(const JobControl& job, const PreviewSink& preview) { run_until(Stage::merge, job, preview); }
+
+void Pipeline::run_until(Stage last, const JobControl& job, const PreviewSink& preview) {
+  for (int i = 0; i <= static_cast<int>(last); ++i) {
+    const Stage s = static_cast<Stage>(i);
+    if (!needs(s) || stats_[i].valid) continue;
+    job.check_cancel();
+    const auto start = std::chrono::steady_clock::now();
+    run_stage(s, job, preview);
+    stats_[i].last_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    stats_[i].runs += 1;
+    stats_[i].valid = true;
+  }
+}
+
+void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& preview) {
+  const Image& px = photo_.pixels;
+  switch (s) {
+    case Stage::texture: {
+      texture_ = detect_texture(photo_f32_, options_.texture, job);
+      results_.reliability = share(texture_.reliability);
+      results_.tmask_raw = share(texture_.tmask_raw);
+      results_.superpixel_labels = share(texture_.superpixels.labels);
+      results_.texture_ms = texture_.ms;
+      break;
+    }
+    case Stage::tmask: {
+      check_mask(edits_.tmask, photo_, "the T-mask");
+      check_mask(edits_.tmask_add, photo_, "the T-add mask");
+      check_mask(edits_.tmask_remove, photo_, "the T-remove mask");
+      Image tmask = edits_.tmask.empty() ? texture_.tmask : edits_.tmask;
+      if (!edits_.tmask.empty())  // a given mask: any non-zero value is texture
+        for (int y = 0; y < tmask.height(); ++y)
+          for (int x = 0; x < tmask.width(); ++x)
+            tmask.row<std::uint8_t>(y)[x] = tmask.row<std::uint8_t>(y)[x] ? 255 : 0;
+      paint_where(tmask, edits_.tmask_add, 255);
+      paint_where(tmask, edits_.tmask_remove, 0);
+      apply_strokes(edits_.strokes, 1.0f, &tmask, nullptr);
+      results_.tmask = share(std::move(tmask));
+      break;
+    }
+    case Stage::significance: {
+      check_mask(edits_.protect, photo_, "the protect mask");
+      check_mask(edits_.discard, photo_, "the discard mask");
+      Image significance;
+      if (!edits_.significance.empty()) {
+        if (edits_.significance.width() != px.width() || edits_.significance.height() != px.height())
+          throw Error(ErrorKind::bad_input, "the significance map's size differs from the photo's");
+        significance = convert(edits_.significance, SampleType::f32);
+        results_.texture_saliency.reset();
+        results_.global_saliency.reset();
+        results_.global_method.clear();
+      } else {
+        // Saliency at the analysis resolution, then bilinear up to the photo.
+        const int aw = texture_.tmask_raw.width(), ah = texture_.tmask_raw.height();
+        const Image small_photo = resized(photo_f32_, aw, ah, cv::INTER_AREA);
+        Image small_tmask = resized(*results_.tmask, aw, ah, cv::INTER_AREA);
+        for (int y = 0; y < ah; ++y)
+          for (int x = 0; x < aw; ++x) {
+            auto& v = small_tmask.row<std::uint8_t>(y)[x];
+            v = v >= 128 ? 255 : 0;
+          }
+        SaliencyResult sal = saliency_significance(small_photo, small_tmask, options_.saliency, job);
+        results_.texture_saliency = share(sal.texture);
+        results_.global_saliency = share(sal.global);
+        results_.global_method = sal.method == GlobalMethod::manifold_ranking ? "manifold_ranking" : "hierarchical";
+        significance = resized(sal.significance, px.width(), px.height(), cv::INTER_LINEAR);
+        for (int y = 0; y < significance.height(); ++y)
+          for (int x = 0; x < significance.width(); ++x) {
+            float& v = significance.row<float>(y)[x];
+            v = std::clamp(v, 1.0f / 255.0f, 254.0f / 255.0f);
+          }
+      }
+      paint_where(significance, edits_.protect, 1.0f);
+      paint_where(significance, edits_.discard, 0.0f);
+      apply_strokes(edits_.strokes, 1.0f, nullptr, &significance);
+      results_.significance = share(std::move(significance));
+      break;
+    }
+    case Stage::smoothing: {
+      results_.smoothed = share(smooth_structure(photo_f32_, options_.smoothing, job));
+      break;
+    }
+    case Stage::plan: {
+      static constexpr Method kPlanMethod[] = {Method::scale, Method::crop, Method::seam, Method::multiop,
+                                               Method::multiop};
+      const Method m = kPlanMethod[static_cast<int>(method_)];
+      const Image& guide = needs(Stage::smoothing) ? *results_.smoothed : photo_f32_;
+      Image flat;
+      if (!results_.significance) {  // scale: significance plays no part
+        flat = Image(px.width(), px.height(), 1, SampleType::f32);
+      }
+      const Image& significance = results_.significance ? *results_.significance : flat;
+      results_.plan = std::make_shared<const OpPlan>(
+          plan_retarget(guide, significance, target_width(), target_height(), m, options_.multiop, job));
+      break;
+    }
+    case Stage::replay: {
+      results_.initial = share(apply_plan(*results_.plan, px, Resample::linear));
+      results_.backward_map = share(backward_map(*results_.plan));
+      if (results_.tmask)
+        results_.tmask_out = share(apply_plan(*results_.plan, *results_.tmask, Resample::nearest));
+      else
+        results_.tmask_out.reset();
+      if (!needs(Stage::synthesis)) {
+        results_.result = results_.initial;
+        results_.before_merge.reset();
+        results_.levels.clear();
+        results_.synthesis.reset();
+      }
+      break;
+    }
+    case Stage::synthesis: {
+      std::string note;
+      std::unique_ptr<SynthesisBackend> backend = backends_(backend_, note);
+      results_.backend = backend->name();
+      results_.note = note;
+      SynthesisInput in{photo_f32_, *results_.tmask, convert(*results_.initial, SampleType::f32),
+                        *results_.tmask_out, *results_.backward_map};
+      std::vector<std::shared_ptr<const Image>> last_of_level;
+      PreviewSink sink = [&](const Preview& p) {
+        if (static_cast<int>(last_of_level.size()) <= p.level) last_of_level.resize(p.level + 1);
+        last_of_level[p.level] = p.image;
+        if (preview) preview(p);
+      };
+      SynthesisResult r = synthesize(in, options_.synthesis, *backend, job, sink);
+      results_.before_merge = share(std::move(r.output));
+      results_.levels = std::move(last_of_level);
+      r.output = Image();
+      results_.synthesis = std::make_shared<const SynthesisResult>(std::move(r));
+      break;
+    }
+    case Stage::merge: {
+      std::string note;
+      std::unique_ptr<SynthesisBackend> backend = backends_(backend_, note);
+      MergeInput in{photo_f32_, *results_.before_merge, *results_.tmask_out, *results_.backward_map};
+      MergeResult r = merge(in, options_.merge, *backend, job, {});
+      results_.result = share(to_photo_layout(r.output, *results_.initial));
+      break;
+    }
+  }
+}
+
+// ---- PipelineWorker ---------------------------------------------------------------------------
+
+PipelineWorker::PipelineWorker(Photo photo, std::function<void()> wake, BackendFactory backends)
+    : pipeline_(std::make_unique<Pipeline>(std::move(photo), std::move(backends))), wake_(std::move(wake)) {
+  thread_ = std::jthread([this](std::stop_token stop) { loop(stop); });
+}
+
+PipelineWorker::~PipelineWorker() {
+  {
+    std::lock_guard lock(mutex_);
+    job_stop_.request_stop();
+  }
+  thread_.request_stop();
+  cv_.notify_all();
+  // jthread joins here (declared last); the pipeline outlives it.
+  if (thread_.joinable()) thread_.join();
+}
+
+void PipelineWorker::submit(PipelineJob job) {
+  {
+    std::lock_guard lock(mutex_);
+    job_stop_.request_stop();  // the running job, if any, stops at its next check
+    pending_ = std::move(job);
+  }
+  cv_.notify_all();
+}
+
+void PipelineWorker::cancel() {
+  std::lock_guard lock(mutex_);
+  job_stop_.request_stop();
+  pending_.reset();
+}
+
+bool PipelineWorker::busy() const {
+  std::lock_guard lock(mutex_);
+  return running_ || pending_.has_value();
+}
+
+std::vector<PipelineEvent> PipelineWorker::drain() {
+  std::lock_guard lock(mutex_);
+  std::vector<PipelineEvent> out(std::make_move_iterator(events_.begin()), std::make_move_iterator(events_.end()));
+  events_.clear();
+  return out;
+}
+
+void PipelineWorker::push(PipelineEvent e) {
+  {
+    std::lock_guard lock(mutex_);
+    // Progress and previews only matter as "the latest": coalesce them so a slow UI never falls behind.
+    if (!events_.empty() && events_.back().kind == e.kind && events_.back().generation == e.generation &&
+        (e.kind == PipelineEvent::Kind::progress || e.kind == PipelineEvent::Kind::preview))
+      events_.back() = std::move(e);
+    else
+      events_.push_back(std::move(e));
+  }
+  if (wake_) wake_();
+}
+
+void PipelineWorker::loop(std::stop_token stop) {
+  while (!stop.stop_requested()) {
+    PipelineJob job;
+    std::stop_token job_token;
+    {
+      std::unique_lock lock(mutex_);
+      cv_.wait(lock, stop, [this] { return pending_.has_value(); });
+      if (stop.stop_requested()) return;
+      job = std::move(*pending_);
+      pending_.reset();
+      job_stop_ = std::stop_source();
+      job_token = job_stop_.get_token();
+      running_ = true;
+    }
+    const std::uint64_t gen = job.generation;
+    JobControl control;
+    control.stop = job_token;
+    control.on_progress = [this, gen](const Progress& p) {
+      PipelineEvent e;
+      e.kind = PipelineEvent::Kind::progress;
+      e.generation = gen;
+      e.progress = p;
+      push(std::move(e));
+    };
+    PreviewSink preview = [this, gen](const Preview& p) {
+      PipelineEvent e;
+      e.kind = PipelineEvent::Kind::preview;
+      e.generation = gen;
+      e.preview = p;
+      push(std::move(e));
+    };
+    PipelineEvent done;
+    done.generation = gen;
+    try {
+      pipeline_->set_target(job.target_width, job.target_height);
+      pipeline_->set_method(job.method);
+      pipeline_->set_backend(job.backend);
+      pipeline_->set_strokes(std::move(job.strokes));
+      pipeline_->run(control, preview);
+      done.kind = PipelineEvent::Kind::finished;
+      done.results = pipeline_->results();
+    } catch (const Error& e) {
+      done.kind = e.kind() == ErrorKind::cancelled ? PipelineEvent::Kind::cancelled : PipelineEvent::Kind::failed;
+      done.error = e.what();
+    } catch (const std::exception& e) {
+      done.kind = PipelineEvent::Kind::failed;
+      done.error = std::string("internal error: ") + e.what();
+    }
+    for (int i = 0; i < kStageCount; ++i) done.stats[i] = pipeline_->stats(static_cast<Stage>(i));
+    {
+      std::lock_guard lock(mutex_);
+      running_ = false;
+    }
+    push(std::move(done));
+  }
+}
+
+}  // namespace retarget

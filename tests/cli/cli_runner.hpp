@@ -1,0 +1,71 @@
+// Runs the real `retarget` binary as a child process and captures its exit status and stderr.
+#pragma once
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+extern char** environ;
+
+namespace cli_test {
+
+struct RunResult {
+  int exit_code = -1;  // -1 when killed by a signal
+  std::string err;     // everything written to stderr
+  double seconds = 0;
+};
+
+// Starts the CLI with `args`; if interrupt_after_ms >= 0, sends SIGINT after that many ms.
+inline RunResult run(const std::vector<std::string>& args, int interrupt_after_ms = -1) {
+  const std::filesystem::path err_path =
+      std::filesystem::temp_directory_path() / ("retarget_cli_err_" + std::to_string(getpid()) + ".txt");
+  std::vector<std::string> full{RETARGET_CLI_PATH};
+  full.insert(full.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : full) argv.push_back(a.data());
+  argv.push_back(nullptr);
+
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  const auto start = std::chrono::steady_clock::now();
+  pid_t pid = 0;
+  RunResult result;
+  if (posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ) != 0) return result;
+  posix_spawn_file_actions_destroy(&actions);
+  if (interrupt_after_ms >= 0) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(interrupt_after_ms));
+    kill(pid, SIGINT);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (WIFEXITED(status)) result.exit_code = WEXITSTATUS(status);
+  std::ifstream in(err_path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  result.err = ss.str();
+  std::filesystem::remove(err_path);
+  return result;
+}
+
+// Number of lines in a string (a trailing newline does not start a new line).
+inline int line_count(const std::string& s) {
+  int n = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s[i] == '\n' || i + 1 == s.size()) ++n;
+  return n;
+}
+
+}  // namespace cli_test
