@@ -15,11 +15,7 @@ ProgressBar::~ProgressBar() { finish(); }
 void ProgressBar::update(const Progress& p) {
   if (quiet_) return;
   const bool new_stage = p.stage != stage_;
-  if (!tty_) {
-    if (new_stage) std::fprintf(stderr, "retarget: %s\n", p.stage.c_str());
-    stage_ = p.stage;
-    return;
-  }
+  if (!tty_) return;  // piped or redirected stderr: only the summary and errors, one line each
   const auto now = std::chrono::steady_clock::now();
   const int permille = static_cast<int>(std::clamp(p.fraction, 0.0, 1.0) * 1000.0);
   if (!new_stage && permille == last_permille_) return;

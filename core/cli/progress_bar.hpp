@@ -1,4 +1,4 @@
-// Progress on stderr for the CLI: a redrawn bar on a terminal, one line per stage otherwise.
+// Progress on stderr for the CLI: a redrawn bar on a terminal, nothing when stderr is redirected.
 #pragma once
 
 #include <chrono>

@@ -464,7 +464,7 @@ void PipelineWorker::loop(std::stop_token stop) {
       pipeline_->set_method(job.method);
       pipeline_->set_backend(job.backend);
       pipeline_->set_strokes(std::move(job.strokes));
-      pipeline_->run(control, preview);
+      pipeline_->run_until(job.last, control, preview);
       done.kind = PipelineEvent::Kind::finished;
       done.results = pipeline_->results();
     } catch (const Error& e) {

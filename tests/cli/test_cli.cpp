@@ -48,25 +48,9 @@ std::string read_file(const fs::path& p) {
   return {std::istreambuf_iterator<char>(in), {}};
 }
 
-// A small but well-formed ICC header (v2, display class, RGB, XYZ PCS) with an empty tag table:
-// enough for every codec to embed and for readers to recognize.
-std::vector<std::uint8_t> tiny_icc() {
-  std::vector<std::uint8_t> icc(132, 0);
-  auto put32 = [&](std::size_t at, std::uint32_t v) {
-    for (int i = 0; i < 4; ++i) icc[at + i] = static_cast<std::uint8_t>(v >> (24 - 8 * i));
-  };
-  auto put4 = [&](std::size_t at, const char* s) {
-    for (int i = 0; i < 4; ++i) icc[at + i] = static_cast<std::uint8_t>(s[i]);
-  };
-  put32(0, static_cast<std::uint32_t>(icc.size()));
-  put32(8, 0x02100000);
-  put4(12, "mntr");
-  put4(16, "RGB ");
-  put4(20, "XYZ ");
-  put4(36, "acsp");
-  put32(128, 0);  // tag count
-  return icc;
-}
+// The sRGB profile embedded in the chelsea_cat.png sample: a real ICC profile that every codec
+// (libpng validates iCCP chunks) accepts.
+std::vector<std::uint8_t> real_icc() { return retarget::load_photo(kSamples / "chelsea_cat.png").icc; }
 
 // An EXIF block with Make, Model and the given orientation, made with libexif.
 std::vector<std::uint8_t> exif_block(const char* make, const char* model) {
@@ -113,7 +97,8 @@ std::string exif_ascii(const std::vector<std::uint8_t>& exif, ExifTag tag) {
 }  // namespace
 
 TEST_F(CliTest, HalvesTheWidthOfTheJpegSample) {
-  const auto r = run({(kSamples / "coffee.jpg").string(), "-o", path("out.jpg").string(), "--width", "50%", "-q"});
+  const auto r = run({(kSamples / "coffee.jpg").string(), "-o", path("out.jpg").string(), "--width", "50%",
+                      "--method", "multiop", "-q"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.err.empty()) << "--quiet printed: " << r.err;
   const retarget::Photo out = retarget::load_photo(path("out.jpg"));
@@ -153,7 +138,8 @@ TEST_F(CliTest, WritesPlanReportAndDumps) {
   EXPECT_FALSE(plan["ops"].empty());
   const auto report = nlohmann::json::parse(read_file(path("report.json")));
   EXPECT_EQ(report["output"]["width"], 300);
-  EXPECT_EQ(report["method"], "multiop");
+  EXPECT_EQ(report["method"], "synthesis");  // the default
+  EXPECT_EQ(report["synthesis_levels"].size(), 3u);
   std::vector<std::string> stages;
   for (const auto& s : report["stages"]) {
     stages.push_back(s["stage"]);
@@ -161,20 +147,25 @@ TEST_F(CliTest, WritesPlanReportAndDumps) {
   }
   for (const char* s : {"load", "significance", "plan", "replay", "save"})
     EXPECT_NE(std::find(stages.begin(), stages.end(), s), stages.end()) << s;
-  for (const char* f : {"significance.png", "seams.png", "result.png"}) {
-    const retarget::Photo d = retarget::load_photo(path("dump") / f);
-    EXPECT_EQ(d.pixels.width(), std::string(f) == "result.png" ? 300 : 500) << f;
-  }
+  // Analysis maps at the photo's size, retargeting maps at the target's.
+  for (const char* f : {"reliability.png", "tmask_raw.png", "superpixels.png", "tmask.png", "texture_saliency.png",
+                        "saliency.png", "significance.png", "seams.png", "smoothed.png"})
+    EXPECT_EQ(retarget::load_photo(path("dump") / f).pixels.width(), 500) << f;
+  for (const char* f : {"multiop.png", "tmask_out.png", "level3.png", "before_merge.png", "result.png"})
+    EXPECT_EQ(retarget::load_photo(path("dump") / f).pixels.width(), 300) << f;
+  EXPECT_LT(retarget::load_photo(path("dump") / "level1.png").pixels.width(), 300);
 }
 
 TEST_F(CliTest, IccAndExifSurviveARetarget) {
   retarget::Photo in = retarget::load_photo(kSamples / "coffee.jpg");
-  in.icc = tiny_icc();
+  in.icc = real_icc();
+  ASSERT_FALSE(in.icc.empty());
   in.exif = exif_block("RetargetTestCam", "Model 7");
   retarget::save_photo(path("tagged.jpg"), in);
   for (const char* ext : {".jpg", ".png", ".tif", ".webp"}) {
     const auto out = path(std::string("out") + ext);
-    const auto r = run({path("tagged.jpg").string(), "-o", out.string(), "--width", "320", "-q"});
+    const auto r =
+        run({path("tagged.jpg").string(), "-o", out.string(), "--width", "320", "--method", "multiop", "-q"});
     ASSERT_EQ(r.exit_code, 0) << ext << ": " << r.err;
     const retarget::Photo p = retarget::load_photo(out);
     EXPECT_EQ(p.pixels.width(), 320) << ext;
@@ -211,7 +202,8 @@ TEST_F(CliTest, RefusesToOverwriteWithoutPermission) {
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("--overwrite"), std::string::npos) << r.err;
   EXPECT_EQ(read_file(out), "keep me");
-  r = run({(kSamples / "coffee.jpg").string(), "-o", out.string(), "--width", "50%", "--overwrite", "-q"});
+  r = run({(kSamples / "coffee.jpg").string(), "-o", out.string(), "--width", "50%", "--method", "seam",
+           "--overwrite", "-q"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(retarget::load_photo(out).pixels.width(), 250);
 }
@@ -253,7 +245,7 @@ TEST_F(CliTest, BadInputExitsWith3AndLeavesNoFile) {
 
 TEST_F(CliTest, UnwritableOutputExitsWith4AndLeavesNothing) {
   const auto r = run({(kSamples / "coffee.jpg").string(), "-o", path("no/such/dir/out.jpg").string(), "--width",
-                      "50%", "-q"});
+                      "50%", "--method", "seam", "-q"});
   EXPECT_EQ(r.exit_code, 4) << r.err;
   EXPECT_EQ(cli_test::line_count(r.err), 1) << r.err;
   EXPECT_FALSE(fs::exists(path("no")));

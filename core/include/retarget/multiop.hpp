@@ -2,6 +2,20 @@
 // each operator (crop, seam carving, homogeneous scaling) takes by minimizing a cost that mixes the
 // significance the operators remove or distort and the change of the dominant colours, and
 // returns the chosen sequence as an OpPlan.
+//
+// The cost of a plan, evaluated on a working copy (long side <= search_max_side):
+//   D_dcd(source, result) + energy_weight * (L_crop + L_seam + L_scale), summed over the axes,
+// where the L are fractions of the significance mass: outside the crop window, on the removed
+// (or duplicated) seam pixels, and scale_distortion * |1 - scale factor| of the mass being scaled;
+// D_dcd is the distance of dominant-colour percentages (a k-means palette in CIELAB of
+// `dominant_colours` colours; 0..sqrt(2)). Removing an unimportant region that covers a fraction b
+// of the image changes the percentages by about (1 - b) per unit of width removed, while scaling
+// costs scale_distortion * energy_weight per unit: with the defaults F-MultiOp therefore crops or
+// carves a flat region only when it covers more than about half of the image, and otherwise
+// prefers scaling. Raise energy_weight to favour content-aware removal.
+// The search splits each axis' change between the operators on a grid of search_steps steps
+// (width first, then height on the result; see multiop.cpp), then builds the plan at full
+// resolution: crop window, seams found on the full-resolution image, one final ScaleOp.
 #pragma once
 
 #include "retarget/image.hpp"
@@ -15,18 +29,21 @@ enum class Method { scale, crop, seam, multiop };
 
 struct MultiOpOptions {
   SeamOptions seams;
-  int search_steps = 8;          // the amounts are searched in steps of 1/search_steps of the change
-  int search_max_side = 256;     // the search evaluates candidates on a copy at most this large
-  double energy_weight = 1.0;    // weight of the significance term against the colour term
-  double scale_distortion = 0.5; // significance lost per pixel of scaling, relative to removal
-  int dominant_colours = 8;      // size of the dominant colour descriptor's palette
+  int search_steps = 8;           // the amounts are searched in steps of 1/search_steps of the change
+  int search_max_side = 256;      // the search evaluates candidates on a copy at most this large
+  double energy_weight = 1.0;     // weight of the significance term against the colour term
+  double scale_distortion = 0.5;  // significance lost per pixel of scaling, relative to removal
+  int dominant_colours = 8;       // size of the dominant colour descriptor's palette
 };
 
 // Plans a resize of `image` (with its 1-channel f32 `significance` of the same size) to
 // target_width x target_height with one method. Both axes may change; each may shrink or enlarge
 // (enlarging seams insert at most 2x per step, larger factors take several steps).
+// Every method stores the cost above of its plan in plan.cost; for Method::multiop it is never
+// above that of the single-operator plans. Deterministic. Reports Progress{stage "plan"}.
 // Throws Error(usage) for a target outside 1..4x the source on either axis or a method that cannot
-// reach it (crop cannot enlarge); Error(cancelled) when job.stop is triggered.
+// reach it (crop cannot enlarge) or options out of range; Error(cancelled) when job.stop is
+// triggered.
 OpPlan plan_retarget(const Image& image, const Image& significance, int target_width, int target_height,
                      Method method, const MultiOpOptions& options = {}, const JobControl& job = {});
 

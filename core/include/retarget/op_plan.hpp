@@ -23,7 +23,8 @@ struct CropOp {
 // Remove or insert seams along one axis. For `axis == height` the seams are horizontal: they are
 // stored as vertical seams of the transposed image (seam[x] = y).
 // Removal: sequential seams (each in the coordinates left by the previous ones).
-// Insertion: seams in the coordinates of the image before this op, disjoint in every row.
+// Insertion: seams in the coordinates of the image before this op, disjoint in every row (not
+// necessarily connected: see seams_in_source).
 struct SeamOp {
   Axis axis = Axis::width;
   bool insert = false;
@@ -43,7 +44,7 @@ struct OpPlan {
   int target_width = 0, target_height = 0;
   std::string method;   // "scale", "crop", "seam" or "multiop"
   std::vector<Op> ops;  // applied in order
-  double cost = 0.0;    // the search's cost of the chosen combination (multiop), for reports
+  double cost = 0.0;    // F-MultiOp's cost of this plan (every method; see multiop.hpp), for reports
 };
 
 // Applies the plan to an image of the plan's source size (any channels/type).

@@ -167,6 +167,9 @@ struct PipelineJob {
   ResizeMethod method = ResizeMethod::synthesis;
   BackendChoice backend = BackendChoice::automatic;
   std::vector<Stroke> strokes;
+  // The job stops after this stage (run_until): Stage::significance is the editor's analysis-only
+  // job after a brush stroke, so the T-mask and heat map update without starting a synthesis.
+  Stage last = Stage::merge;
 };
 
 struct PipelineEvent {

@@ -24,7 +24,8 @@ struct SeamOptions {
   bool forward_energy = true;
 };
 
-// Finds `count` seams removed one after another from an image of width W (0 <= count < W); seam i
+// Finds `count` seams removed one after another from an image of width W (0 <= count <= W; with
+// count == W the last seam is the one column left, which a 2x insertion step needs); seam i
 // is in the coordinates of the image left after removing seams 0..i-1. `image` gives the
 // intensities for forward energy (any channel count), `significance` is 1-channel f32 of the same
 // size. Protected pixels (significance >= 1) are crossed only when no seam can avoid them;
@@ -33,7 +34,9 @@ struct SeamOptions {
 std::vector<Seam> find_seams(const Image& image, const Image& significance, int count,
                              const SeamOptions& options = {}, const JobControl& job = {});
 
-// Removes sequential seams (as returned by find_seams) from any image of the same size.
+// Removes sequential seams (as returned by find_seams) from any image of the same size. Throws
+// Error(usage) for seams of the wrong length, outside the image, not connected, or as many as the
+// width (nothing would be left).
 Image remove_seams(const Image& image, const std::vector<Seam>& sequential);
 
 // Maps sequential seams back to the coordinates of the image they were found on: the result is
@@ -41,8 +44,10 @@ Image remove_seams(const Image& image, const std::vector<Seam>& sequential);
 std::vector<Seam> seams_in_source(const std::vector<Seam>& sequential, int width);
 
 // Inserts one new column next to every pixel of the (source-coordinate, disjoint) seams: the new
-// pixel is the average of the seam pixel and its right neighbour (linear) or a copy of the seam
-// pixel (nearest). The width grows by seams.size(), which must not exceed the width (at most 2x).
+// pixel is the average of the seam pixel and its right neighbour (linear; at the last column it
+// duplicates) or a copy of the seam pixel (nearest). The width grows by seams.size(), which must
+// not exceed the width (at most 2x). Source seams need not be connected (mapping sequential seams
+// back can split them); they must lie inside the image and not overlap, else Error(usage).
 Image insert_seams(const Image& image, const std::vector<Seam>& source_seams, Resample mode);
 
 }  // namespace retarget

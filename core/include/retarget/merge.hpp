@@ -1,0 +1,52 @@
+// Merge of T- and NT-regions (paper 3.6, DESIGN.md stage 6): the synthesized T-region and the kept
+// NT-region meet along a seam that the synthesis may have broken. The merge grows that boundary
+// 4 px inward and outward into a band and re-synthesizes the band alone, with the whole original
+// photo as exemplar, so that patches straddling the boundary are copied from places where T and NT
+// met in the original.
+//
+//   retarget::MergeResult m = retarget::merge({photo, synthesized, tmask_out, backward_map}, {}, *cpu, job);
+#pragma once
+
+#include "retarget/image.hpp"
+#include "retarget/progress.hpp"
+#include "retarget/synthesis.hpp"
+
+namespace retarget {
+
+struct MergeInput {
+  Image original;      // the whole original photo (the exemplar), as for SynthesisInput::exemplar
+  Image result;        // the synthesized image at the target size
+  Image result_mask;   // T-mask' of the result: 1-channel, T where >= half the full scale
+  Image backward_map;  // 2-channel f32 BackwardMap of the result (output pixel -> source pixel)
+};
+
+// The band's synthesis: one level at the target resolution (a 9 px band vanishes in a pyramid)
+// with the finest level's ω (0.1) and search schedule (full first, then 20 % windows), 4
+// iterations. The whole-image rule is always off here.
+SynthesisOptions band_synthesis_options();
+
+struct MergeOptions {
+  int band_radius = 4;  // pixels grown on each side of the T/NT boundary (paper: 4)
+  SynthesisOptions synthesis = band_synthesis_options();
+};
+
+struct MergeResult {
+  Image output;               // RGB f32: `result` with the band re-synthesized
+  Image band;                 // 1-channel u8, 255 on the band
+  SynthesisResult synthesis;  // the band synthesis' report (levels empty when the band is empty)
+};
+
+// Pixels within `radius` (Euclidean) of the T/NT boundary of `mask`, on either side: the mask
+// dilated minus the mask eroded, both by a disc. The image border is not a boundary.
+// Returns 1-channel u8 (255 in the band). Throws Error(usage) for an empty or multi-channel mask
+// or a radius outside 0..64.
+Image boundary_band(const Image& mask, int radius);
+
+// Re-synthesizes the boundary band of `input.result`; pixels outside the band are kept bit for bit.
+// Reports Progress{"merge", ...} after every EM iteration and Previews as synthesize() does.
+// Throws what synthesize() throws, and Error(usage) when the sizes disagree or the radius is out
+// of range 0..64. A mask without both T and NT pixels gives an empty band and returns the result.
+MergeResult merge(const MergeInput& input, const MergeOptions& options, SynthesisBackend& backend,
+                  const JobControl& job = {}, const PreviewSink& preview = {});
+
+}  // namespace retarget

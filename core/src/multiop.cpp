@@ -1,0 +1,525 @@
+// F-MultiOp: planning a resize as a mix of cropping, seam carving and homogeneous scaling
+// (Dong, Bao, Zhang, Paul, "Fast multi-operator image resizing and evaluation", JCST 27(1), 2012),
+// plus the single-operator plans (scale, crop, seam) that share its machinery.
+//
+// The search, per axis that changes (the width first, then the height of the result):
+//  - The change D (pixels) is split into a crop amount c, a seam amount k and a scale amount s,
+//    c + k + s = D, on the grid c = i/n D, k = j/n D (i + j <= n, n = search_steps; c = 0 when
+//    enlarging, where the seams are inserted in steps of at most 2x).
+//  - Every split is evaluated on a working copy whose long side is at most search_max_side:
+//      cost = D_dcd(source, candidate) + energy_weight * (L_crop + L_seam + L_scale)
+//    with the losses as fractions of the significance mass of the axis' input:
+//      L_crop  = mass outside the crop window (the window keeping the most mass),
+//      L_seam  = mass on the removed (or duplicated) seam pixels,
+//      L_scale = scale_distortion * |1 - r| * (mass left when scaling starts), r the scale factor:
+//                a squeezed pixel loses scale_distortion of what a removed one does.
+//    D_dcd compares dominant-colour percentages (dominant_colours.hpp): a k-means palette of the
+//    source in CIELAB, the share of pixels nearest each colour in the source and in the
+//    candidate, D = sqrt((p-q)^T A (p-q)). Scaling is taken to keep the percentages (area
+//    resampling does, up to blending at edges), so a candidate's percentages are those of its
+//    crop window minus (plus) its seam pixels and need no candidate image at all.
+//  - The seams are found incrementally: once per crop amount, up to the largest seam count any
+//    split with that crop needs; L_seam and the percentages of every smaller count are prefix
+//    sums along the way. A search therefore costs about (n+1)/2 seam-carving runs of the copy.
+//  - The height search runs on the width's chosen result (crop and seams replayed on the copy's
+//    pixels, significance and palette labels), and its cost adds the width's losses, so the
+//    cost of the final split is that of the whole plan. The search is greedy over the two axes,
+//    so the pure plans (all scale, all crop, all seams on both axes) are evaluated as well and
+//    win when they are cheaper: the plan's cost is never above that of any single operator.
+// The real plan is then built at full resolution with the chosen fractions: the crop window
+// chosen on the full-resolution significance, seams found on the full-resolution cropped image,
+// and one final ScaleOp to the target (scaling both axes at the end resamples the photo once).
+// Every plan_retarget method stores this cost in plan.cost, so the methods can be compared.
+#include "retarget/multiop.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <map>
+#include <opencv2/imgproc.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cv_bridge.hpp"
+#include "dominant_colours.hpp"
+#include "retarget/error.hpp"
+
+namespace retarget {
+namespace {
+
+// --- Small image helpers ----------------------------------------------------------------------
+
+Image transposed(const Image& src) {
+  Image out(src.height(), src.width(), src.channels(), src.type());
+  cv::Mat dst = detail::as_mat(out);
+  cv::transpose(detail::as_mat(src), dst);
+  return out;
+}
+
+Image crop_columns(const Image& src, int x0, int width) {
+  if (x0 == 0 && width == src.width()) return src;
+  Image out(width, src.height(), src.channels(), src.type());
+  const std::size_t px = static_cast<std::size_t>(src.channels()) * sample_size(src.type());
+  for (int y = 0; y < src.height(); ++y)
+    std::memcpy(out.row<std::byte>(y), src.row<std::byte>(y) + px * x0, out.stride());
+  return out;
+}
+
+double mass(const Image& sig) {
+  double total = 0.0;
+  for (int y = 0; y < sig.height(); ++y) {
+    const float* s = sig.row<float>(y);
+    for (int x = 0; x < sig.width(); ++x) total += std::clamp(s[x], 0.0f, 1.0f);
+  }
+  return total;
+}
+
+// Start of the window of `len` columns that keeps the most significance; among (nearly) equal
+// windows the one nearest the centre, so a uniform image is cropped symmetrically.
+int best_window(const Image& sig, int len, double& kept) {
+  const int w = sig.width();
+  std::vector<double> prefix(w + 1, 0.0);
+  std::vector<double> column(w, 0.0);
+  for (int y = 0; y < sig.height(); ++y) {
+    const float* s = sig.row<float>(y);
+    for (int x = 0; x < w; ++x) column[x] += std::clamp(s[x], 0.0f, 1.0f);
+  }
+  for (int x = 0; x < w; ++x) prefix[x + 1] = prefix[x] + column[x];
+  const double tolerance = 1e-9 * (prefix[w] + 1.0);
+  const double centre = 0.5 * (w - len);
+  int best = 0;
+  double best_mass = -1.0;
+  for (int x0 = 0; x0 + len <= w; ++x0) {
+    const double m = prefix[x0 + len] - prefix[x0];
+    if (m > best_mass + tolerance ||
+        (m >= best_mass - tolerance && std::abs(x0 - centre) < std::abs(best - centre))) {
+      best = x0;
+      best_mass = std::max(m, best_mass);
+    }
+  }
+  kept = prefix[best + len] - prefix[best];
+  return best;
+}
+
+// A sub-job that forwards the stop token and maps a stage's 0..1 into [from, to] of "plan".
+JobControl sub_job(const JobControl& job, double from, double to) {
+  JobControl sub;
+  sub.stop = job.stop;
+  if (job.on_progress)
+    sub.on_progress = [&job, from, to](const Progress& p) {
+      job.report({"plan", 0, p.iteration, 0.0, from + (to - from) * p.fraction});
+    };
+  return sub;
+}
+
+// --- The working copy -------------------------------------------------------------------------
+
+// What the search carries through the operators, oriented so that the changing axis is the width.
+struct Work {
+  Image rgb;     // the pixels (the seam finder's intensities), in the photo's type and channels
+  Image sig;     // f32 significance
+  Image labels;  // u8 nearest palette colour per pixel
+
+  int width() const { return sig.width(); }
+  Work transposed() const {
+    return {retarget::transposed(rgb), retarget::transposed(sig), retarget::transposed(labels)};
+  }
+  Work cropped(int x0, int len) const {
+    return {crop_columns(rgb, x0, len), crop_columns(sig, x0, len), crop_columns(labels, x0, len)};
+  }
+  Work removed(const std::vector<Seam>& seams) const {
+    return {remove_seams(rgb, seams), remove_seams(sig, seams), remove_seams(labels, seams)};
+  }
+  Work inserted(const std::vector<Seam>& source_seams) const {
+    return {insert_seams(rgb, source_seams, Resample::linear),
+            insert_seams(sig, source_seams, Resample::linear),
+            insert_seams(labels, source_seams, Resample::nearest)};
+  }
+};
+
+// The seams of one crop amount, found up to the largest count needed, with what each one costs.
+struct SeamRun {
+  bool insert = false;
+  // Removal: one list of sequential seams. Insertion: per step, the source seams of the image the
+  // step started from (every step but the last takes all of its seams).
+  std::vector<std::vector<Seam>> steps;
+  std::vector<double> mass;                 // per seam: significance removed or duplicated
+  std::vector<std::vector<double>> colour;  // per seam: pixels per palette colour
+};
+
+SeamRun run_seams(const Work& in, int count, bool insert, int palette_size, const SeamOptions& options,
+                  const JobControl& job) {
+  SeamRun run;
+  run.insert = insert;
+  const auto account = [&](const Work& w, const std::vector<Seam>& source) {
+    for (const Seam& s : source) {
+      double m = 0.0;
+      std::vector<double> c(palette_size, 0.0);
+      for (int y = 0; y < w.sig.height(); ++y) {
+        m += std::clamp(w.sig.row<float>(y)[s[y]], 0.0f, 1.0f);
+        c[w.labels.row<std::uint8_t>(y)[s[y]]] += 1.0;
+      }
+      run.mass.push_back(m);
+      run.colour.push_back(std::move(c));
+    }
+  };
+  if (count == 0) return run;
+  if (!insert) {
+    run.steps.push_back(find_seams(in.rgb, in.sig, count, options, job));
+    account(in, seams_in_source(run.steps[0], in.width()));
+    return run;
+  }
+  Work current = in;
+  for (int left = count; left > 0;) {
+    const int n = std::min(left, current.width());
+    run.steps.push_back(
+        seams_in_source(find_seams(current.rgb, current.sig, n, options, job), current.width()));
+    account(current, run.steps.back());
+    left -= n;
+    if (left > 0) current = current.inserted(run.steps.back());
+  }
+  return run;
+}
+
+// Replays the first `count` seams of a run.
+Work replay_seams(const Work& in, const SeamRun& run, int count) {
+  if (count == 0) return in;
+  if (!run.insert) return in.removed(std::vector<Seam>(run.steps[0].begin(), run.steps[0].begin() + count));
+  Work current = in;
+  for (const auto& step : run.steps) {
+    const int n = std::min<int>(count, static_cast<int>(step.size()));
+    current = current.inserted(std::vector<Seam>(step.begin(), step.begin() + n));
+    count -= n;
+    if (count == 0) break;
+  }
+  return current;
+}
+
+// --- The search -------------------------------------------------------------------------------
+
+struct GridPoint {
+  int crop = 0, seams = 0;  // in steps of 1/n of the change; the rest scales
+  bool operator==(const GridPoint&) const = default;
+};
+
+// What the cost of a plan is measured against, fixed for a whole planning run.
+struct Context {
+  detail::Palette palette;
+  std::vector<double> source_colours;
+  MultiOpOptions options;
+};
+
+struct Evaluated {
+  GridPoint point;
+  int crop = 0, seams = 0;  // working-copy pixels
+  int window = 0;           // crop window start
+  double loss = 0.0;        // L_crop + L_seam + L_scale of this axis
+  double cost = 0.0;        // D_dcd + energy_weight * (losses of the axes so far)
+};
+
+struct AxisSearch {
+  std::vector<Evaluated> points;
+  std::map<int, SeamRun> runs;  // by crop amount
+};
+
+// Amounts of a grid point for a change of `change` pixels (negative: shrink).
+void amounts(GridPoint g, int change, int steps, int& crop, int& seams) {
+  const int d = std::abs(change);
+  crop = change < 0 ? static_cast<int>(std::lround(static_cast<double>(g.crop) * d / steps)) : 0;
+  seams = std::min(static_cast<int>(std::lround(static_cast<double>(g.seams) * d / steps)), d - crop);
+}
+
+// Evaluates grid points for changing the width of `in` to `target`; `prior_loss` is the loss of
+// the axes already planned.
+AxisSearch search_axis(const Work& in, int target, const std::vector<GridPoint>& points, double prior_loss,
+                       const Context& ctx, const JobControl& job, double from, double to) {
+  const MultiOpOptions& opt = ctx.options;
+  const int w = in.width(), change = target - w;
+  const int k = ctx.palette.size();
+  const double total = mass(in.sig);
+  const double norm = total > 0.0 ? 1.0 / total : 0.0;
+
+  std::map<int, int> needed;  // crop amount -> most seams
+  std::vector<Evaluated> evaluated;
+  for (GridPoint g : points) {
+    Evaluated e;
+    e.point = g;
+    amounts(g, change, opt.search_steps, e.crop, e.seams);
+    needed[e.crop] = std::max(needed[e.crop], e.seams);
+    evaluated.push_back(e);
+  }
+
+  AxisSearch result;
+  const double span = (to - from) / static_cast<double>(needed.size());
+  int group = 0;
+  for (const auto& [crop, most] : needed) {
+    job.check_cancel();
+    double kept = total;
+    const int x0 = crop > 0 ? best_window(in.sig, w - crop, kept) : 0;
+    const Work window = in.cropped(x0, w - crop);
+    const std::vector<double> window_colours = detail::colour_histogram(window.labels, k);
+    const double g0 = from + span * group++;
+    SeamRun& run = result.runs[crop] =
+        run_seams(window, most, change > 0, k, opt.seams, sub_job(job, g0, g0 + span));
+
+    // Walk the seams once, taking the running sums at every count a point asks for.
+    std::map<int, std::pair<double, std::vector<double>>> at;  // seams -> (mass, colours)
+    for (const Evaluated& e : evaluated)
+      if (e.crop == crop) at[e.seams];
+    double seam_mass = 0.0;
+    std::vector<double> colours = window_colours;
+    const double sign = change > 0 ? 1.0 : -1.0;
+    for (int i = 0;; ++i) {
+      if (auto it = at.find(i); it != at.end()) it->second = {seam_mass, colours};
+      if (i == most) break;
+      seam_mass += run.mass[i];
+      for (int c = 0; c < k; ++c) colours[c] += sign * run.colour[i][c];
+    }
+    for (Evaluated& e : evaluated) {
+      if (e.crop != crop) continue;
+      const auto& [removed, cand_colours] = at[e.seams];
+      e.window = x0;
+      const int before_scale = w - crop + static_cast<int>(sign) * e.seams;
+      const double left = kept + sign * removed;  // mass when scaling starts
+      const double r = static_cast<double>(target) / before_scale;
+      const double l_crop = (total - kept) * norm;
+      const double l_seam = removed * norm;
+      const double l_scale = opt.scale_distortion * std::abs(1.0 - r) * left * norm;
+      e.loss = l_crop + l_seam + l_scale;
+      e.cost = detail::dcd_distance(ctx.source_colours, cand_colours, ctx.palette) +
+               opt.energy_weight * (prior_loss + e.loss);
+    }
+  }
+  result.points = std::move(evaluated);
+  return result;
+}
+
+Work replay_point(const Work& in, const AxisSearch& search, const Evaluated& e) {
+  return replay_seams(in.cropped(e.window, in.width() - e.crop), search.runs.at(e.crop), e.seams);
+}
+
+const Evaluated& cheapest(const AxisSearch& s) {
+  // Strictly cheaper wins, so ties go to the earliest point (pure scaling comes first).
+  const Evaluated* best = &s.points.front();
+  for (const Evaluated& e : s.points)
+    if (e.cost < best->cost) best = &e;
+  return *best;
+}
+
+std::vector<GridPoint> full_grid(int steps, bool shrink) {
+  std::vector<GridPoint> g;
+  for (int i = 0; i <= (shrink ? steps : 0); ++i)
+    for (int j = 0; i + j <= steps; ++j) g.push_back({i, j});
+  return g;
+}
+
+GridPoint pure(Method m, int steps) {
+  return m == Method::crop ? GridPoint{steps, 0} : m == Method::seam ? GridPoint{0, steps} : GridPoint{0, 0};
+}
+
+// The choice for both axes and what it costs.
+struct Choice {
+  GridPoint width, height;
+  double cost = 0.0;
+};
+
+// Plans the search on the working copy. `only`: evaluate just that single-operator plan.
+Choice choose(const Work& source, int tw, int th, const Context& ctx, const std::optional<Method>& only,
+              const JobControl& job) {
+  const int n = ctx.options.search_steps;
+  const bool width_changes = tw != source.width(), height_changes = th != source.sig.height();
+  const auto grid = [&](bool shrink) {
+    return only ? std::vector<GridPoint>{pure(*only, n)} : full_grid(n, shrink);
+  };
+
+  Choice choice;
+  Work after_width = source;
+  double width_loss = 0.0;
+  AxisSearch width_search;
+  if (width_changes) {
+    width_search =
+        search_axis(source, tw, grid(tw < source.width()), 0.0, ctx, job, 0.05, height_changes ? 0.3 : 0.6);
+    const Evaluated& best = cheapest(width_search);
+    choice.width = best.point;
+    choice.cost = best.cost;
+    width_loss = best.loss;
+    if (height_changes) after_width = replay_point(source, width_search, best);
+  }
+  if (!height_changes) return choice;
+
+  const Work rotated = after_width.transposed();
+  const AxisSearch height_search =
+      search_axis(rotated, th, grid(th < rotated.width()), width_loss, ctx, job, 0.3, 0.55);
+  const Evaluated& best = cheapest(height_search);
+  choice.height = best.point;
+  choice.cost = best.cost;
+  if (only || !width_changes) return choice;
+
+  // The greedy pass may miss a single-operator plan on both axes: evaluate those too.
+  double at = 0.55;
+  for (Method m : {Method::scale, Method::crop, Method::seam}) {
+    job.check_cancel();
+    if (m == Method::crop && (tw > source.width() || th > source.sig.height())) continue;
+    const GridPoint g = pure(m, n);
+    const auto it = std::find_if(width_search.points.begin(), width_search.points.end(),
+                                 [&](const Evaluated& e) { return e.point == g; });
+    const Work rot = replay_point(source, width_search, *it).transposed();
+    const AxisSearch h = search_axis(rot, th, {g}, it->loss, ctx, job, at, at + 0.05);
+    at += 0.05;
+    if (h.points[0].cost < choice.cost) choice = {g, g, h.points[0].cost};
+  }
+  return choice;
+}
+
+// --- The real plan ----------------------------------------------------------------------------
+
+// What the full-resolution plan carries: the image and significance after the ops so far.
+struct Full {
+  Image image, sig;
+};
+
+// Appends the ops of one axis (given as the width of the oriented `cur`) and updates `cur`.
+void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOptions& opt,
+                std::vector<Op>& ops, const JobControl& job, double from, double to) {
+  const int w = cur.sig.width(), change = target - w;
+  int crop = 0, seams = 0;
+  amounts(g, change, opt.search_steps, crop, seams);
+  if (crop > 0) {
+    double kept = 0.0;
+    const int x0 = best_window(cur.sig, w - crop, kept);
+    if (axis == Axis::width)
+      ops.push_back(CropOp{x0, 0, w - crop, cur.sig.height()});
+    else
+      ops.push_back(CropOp{0, x0, cur.sig.height(), w - crop});
+    cur.image = crop_columns(cur.image, x0, w - crop);
+    cur.sig = crop_columns(cur.sig, x0, w - crop);
+  }
+  if (seams == 0) return;
+  if (change < 0) {
+    SeamOp op{axis, false, find_seams(cur.image, cur.sig, seams, opt.seams, sub_job(job, from, to))};
+    cur.image = remove_seams(cur.image, op.seams);
+    cur.sig = remove_seams(cur.sig, op.seams);
+    ops.push_back(std::move(op));
+    return;
+  }
+  // Insertion in steps of at most 2x, each finding its seams on the image made so far.
+  for (int left = seams; left > 0;) {
+    const int n = std::min(left, cur.sig.width());
+    const double f0 = from + (to - from) * (seams - left) / seams,
+                 f1 = from + (to - from) * (seams - left + n) / seams;
+    SeamOp op{
+        axis, true,
+        seams_in_source(find_seams(cur.image, cur.sig, n, opt.seams, sub_job(job, f0, f1)), cur.sig.width())};
+    cur.image = insert_seams(cur.image, op.seams, Resample::linear);
+    cur.sig = insert_seams(cur.sig, op.seams, Resample::linear);
+    ops.push_back(std::move(op));
+    left -= n;
+  }
+}
+
+void check_options(const MultiOpOptions& o) {
+  const auto fail = [](const std::string& what) { throw Error(ErrorKind::usage, what); };
+  if (o.search_steps < 1 || o.search_steps > 64)
+    fail("search_steps " + std::to_string(o.search_steps) + " is out of range 1..64");
+  if (o.search_max_side < 16 || o.search_max_side > 8192)
+    fail("search_max_side " + std::to_string(o.search_max_side) + " is out of range 16..8192");
+  if (!std::isfinite(o.energy_weight) || o.energy_weight < 0.0)
+    fail("energy_weight " + std::to_string(o.energy_weight) + " must be finite and >= 0");
+  if (!std::isfinite(o.scale_distortion) || o.scale_distortion < 0.0)
+    fail("scale_distortion " + std::to_string(o.scale_distortion) + " must be finite and >= 0");
+  if (o.dominant_colours < 1 || o.dominant_colours > 64)
+    fail("dominant_colours " + std::to_string(o.dominant_colours) + " is out of range 1..64");
+}
+
+}  // namespace
+
+const char* to_string(Method method) {
+  switch (method) {
+    case Method::scale: return "scale";
+    case Method::crop: return "crop";
+    case Method::seam: return "seam";
+    case Method::multiop: return "multiop";
+  }
+  return "unknown";
+}
+
+OpPlan plan_retarget(const Image& image, const Image& significance, int target_width, int target_height,
+                     Method method, const MultiOpOptions& options, const JobControl& job) {
+  if (image.empty()) throw Error(ErrorKind::usage, "plan_retarget: the image is empty");
+  const int w = image.width(), h = image.height();
+  if (significance.width() != w || significance.height() != h || significance.channels() != 1 ||
+      significance.type() != SampleType::f32)
+    throw Error(ErrorKind::usage,
+                "plan_retarget: the significance must be 1-channel f32 of the image's size " +
+                    std::to_string(w) + "x" + std::to_string(h));
+  const auto check_target = [](int t, int s, const char* axis) {
+    if (t < 1 || t > 4 * s)
+      throw Error(ErrorKind::usage, std::string("target ") + axis + " " + std::to_string(t) +
+                                        " is out of range 1.." + std::to_string(4 * s) + " (4x the source " +
+                                        axis + ")");
+  };
+  check_target(target_width, w, "width");
+  check_target(target_height, h, "height");
+  if (method == Method::crop && (target_width > w || target_height > h))
+    throw Error(ErrorKind::usage, "crop cannot enlarge: the target " + std::to_string(target_width) + "x" +
+                                      std::to_string(target_height) + " is larger than the source " +
+                                      std::to_string(w) + "x" + std::to_string(h) + " on an axis");
+  check_options(options);
+  job.check_cancel();
+  job.report({"plan", 0, 0, 0.0, 0.0});
+
+  OpPlan plan;
+  plan.source_width = w;
+  plan.source_height = h;
+  plan.target_width = target_width;
+  plan.target_height = target_height;
+  plan.method = to_string(method);
+
+  // The working copy: area-downscaled so its long side is at most search_max_side.
+  const double f = std::min(1.0, static_cast<double>(options.search_max_side) / std::max(w, h));
+  const int sw = std::max(1, static_cast<int>(std::lround(w * f))),
+            sh = std::max(1, static_cast<int>(std::lround(h * f)));
+  cv::Mat small, small_sig;
+  cv::resize(detail::as_mat(image), small, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
+  cv::resize(detail::as_mat(significance), small_sig, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
+  Context ctx;
+  ctx.options = options;
+  Work source;
+  source.rgb = detail::to_image(small);
+  source.sig = detail::to_image(small_sig);
+  const Image lab = detail::to_lab(source.rgb);
+  ctx.palette = detail::dominant_colours(lab, options.dominant_colours, job);
+  source.labels = detail::palette_labels(lab, ctx.palette);
+  ctx.source_colours = detail::colour_histogram(source.labels, ctx.palette.size());
+  const auto small_target = [](int t, int s, int ss) {
+    return std::clamp(static_cast<int>(std::lround(static_cast<double>(t) * ss / s)), 1, 4 * ss);
+  };
+  const int stw = small_target(target_width, w, sw), sth = small_target(target_height, h, sh);
+  job.report({"plan", 0, 0, 0.0, 0.05});
+
+  const std::optional<Method> only = method == Method::multiop ? std::nullopt : std::optional<Method>(method);
+  const Choice choice =
+      choose(source, target_width != w ? stw : sw, target_height != h ? sth : sh, ctx, only, job);
+  plan.cost = choice.cost;
+  job.report({"plan", 0, 0, plan.cost, 0.7});
+
+  // The full-resolution plan. The search used the working copy only to pick the fractions.
+  Full cur{image, significance};
+  if (target_width != w)
+    build_axis(cur, Axis::width, target_width, choice.width, options, plan.ops, job, 0.7, 0.85);
+  int out_w = cur.sig.width(), out_h = cur.sig.height();
+  if (target_height != h) {
+    Full rotated{transposed(cur.image), transposed(cur.sig)};
+    build_axis(rotated, Axis::height, target_height, choice.height, options, plan.ops, job, 0.85, 1.0);
+    out_w = rotated.sig.height();
+    out_h = rotated.sig.width();
+  }
+  if (out_w != target_width || out_h != target_height)
+    plan.ops.push_back(ScaleOp{target_width, target_height});
+  job.report({"plan", 0, 0, plan.cost, 1.0});
+  return plan;
+}
+
+}  // namespace retarget

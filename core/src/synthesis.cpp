@@ -1,0 +1,605 @@
+// Content-aware synthesis (paper 3.5): input checks, the pyramid, and the EM loop of Kwatra et al.
+// 2005 with the metric equ:nmetric, shared by every backend. The backend does the M-step search and
+// the E-step average; everything that decides what is searched (sites, windows, counts, weights)
+// and everything that is reported (energies, displacements) is computed here, once.
+//
+// Memory: full-resolution inputs are used in place, not copied (a fresh 8 MB buffer costs tens of
+// milliseconds in page faults, time in which a stop request would go unnoticed).
+#include "retarget/synthesis.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+#include <string>
+#include <vector>
+
+#include "cv_bridge.hpp"
+#include "retarget/error.hpp"
+#include "synthesis_internal.hpp"
+
+namespace retarget {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+[[noreturn]] void usage(const std::string& message) {
+  throw Error(ErrorKind::usage, message);
+}
+
+std::string size_str(int w, int h) {
+  return std::to_string(w) + "x" + std::to_string(h);
+}
+
+bool is_rgb_f32(const Image& image) {
+  return image.channels() == 3 && image.type() == SampleType::f32;
+}
+
+// RGB f32 copy of a 1-, 3- or 4-channel image of any sample type.
+Image to_rgb_f32(const Image& image, const char* what) {
+  const int c = image.channels();
+  if (c == 2) usage(std::string(what) + " has 2 channels; expected 1 (grey), 3 (RGB) or 4 (RGBA)");
+  const Image f = convert(image, SampleType::f32);
+  if (c == 3) return f;
+  Image rgb(f.width(), f.height(), 3, SampleType::f32);
+  for (int y = 0; y < f.height(); ++y) {
+    const float* s = f.row<float>(y);
+    float* d = rgb.row<float>(y);
+    for (int x = 0; x < f.width(); ++x)
+      for (int k = 0; k < 3; ++k) d[3 * x + k] = s[c * x + (c == 1 ? 0 : k)];
+  }
+  return rgb;
+}
+
+// The input as RGB f32: itself when it already is, else a converted copy kept in `store`.
+const Image& rgb_f32(const Image& image, Image& store, const char* what) {
+  if (image.empty()) usage(std::string(what) + " is empty");
+  if (is_rgb_f32(image)) return image;
+  store = to_rgb_f32(image, what);
+  return store;
+}
+
+// A mask as 1-channel u8, 255 in T (sample >= half the full scale), 0 elsewhere; empty stays empty
+// (= all T).
+Image binary_mask(const Image& mask, int w, int h, const char* what) {
+  if (mask.empty()) return {};
+  if (mask.channels() != 1 || mask.width() != w || mask.height() != h)
+    usage(std::string(what) + " is " + size_str(mask.width(), mask.height()) + "x" +
+          std::to_string(mask.channels()) + "; expected 1 channel of " + size_str(w, h));
+  Image m(w, h, 1, SampleType::u8);
+  for (int y = 0; y < h; ++y) {
+    std::uint8_t* d = m.row<std::uint8_t>(y);
+    for (int x = 0; x < w; ++x) {
+      bool t = false;
+      switch (mask.type()) {
+        case SampleType::u8: t = mask.row<std::uint8_t>(y)[x] >= 128; break;
+        case SampleType::u16: t = mask.row<std::uint16_t>(y)[x] >= 32768; break;
+        case SampleType::f32: t = mask.row<float>(y)[x] >= 0.5f; break;
+      }
+      d[x] = t ? 255 : 0;
+    }
+  }
+  return m;
+}
+
+Image resized(const Image& src, int w, int h, int interpolation) {
+  Image dst(w, h, src.channels(), src.type());
+  cv::Mat d = detail::as_mat(dst);
+  cv::resize(detail::as_mat(src), d, cv::Size(w, h), 0, 0, interpolation);
+  return dst;
+}
+
+// A binary mask at w x h as 0/1 bytes: area-averaged, then at least half T (or, with `any`, some
+// T). An empty mask is all T.
+std::vector<std::uint8_t> level_mask(const Image& full, int w, int h, bool any) {
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(w) * h, 1);
+  if (full.empty()) return out;
+  const Image small = full.width() == w && full.height() == h ? Image() : resized(full, w, h, cv::INTER_AREA);
+  const Image& m = small.empty() ? full : small;
+  for (int y = 0; y < h; ++y) {
+    const std::uint8_t* s = m.row<std::uint8_t>(y);
+    for (int x = 0; x < w; ++x) out[static_cast<std::size_t>(y) * w + x] = any ? s[x] > 0 : s[x] >= 128;
+  }
+  return out;
+}
+
+ImageView byte_view(std::vector<std::uint8_t>& bytes, int w, int h) {
+  return {bytes.data(), w, h, 1, SampleType::u8, static_cast<std::size_t>(w)};
+}
+
+// One pyramid level of every input. The images point at the inputs at full resolution and at the
+// level's own downsampled copies below it.
+struct Level {
+  int index = 0;  // into the options' per-level vectors
+  int ew = 0, eh = 0, w = 0, h = 0;
+  const Image* exemplar = nullptr;  // RGB f32
+  const Image* initial = nullptr;   // RGB f32
+  const Image* coords = nullptr;    // the BackwardMap in exemplar pixels (normalized on use)
+  Image exemplar_store, initial_store, coords_store;
+  std::vector<std::uint8_t> candidates, mask;
+  float norm = 1;  // 1 / the exemplar's larger side, full resolution
+  float origin_x = 0, origin_y = 0, step_x = 0, step_y = 0;
+};
+
+// Output patches of a level and the grid that finds them again in the E-step.
+struct Sites {
+  std::vector<PatchSite> list;
+  std::vector<SearchWindow> full;  // the whole exemplar, as far as each part fits
+  std::vector<std::int32_t> grid;
+  int grid_width = 0, grid_height = 0;
+};
+
+Sites make_sites(const Level& lv, const SynthesisOptions& o, const JobControl& job) {
+  Sites s;
+  const int w = lv.w, h = lv.h;
+  const int r = o.patch_size / 2, sp = o.spacing;
+  s.grid_width = (w - 1) / sp + 1;
+  s.grid_height = (h - 1) / sp + 1;
+  s.grid.assign(static_cast<std::size_t>(s.grid_width) * s.grid_height, -1);
+  for (int gy = 0; gy < s.grid_height; ++gy) {
+    if ((gy & 15) == 0) job.check_cancel();
+    for (int gx = 0; gx < s.grid_width; ++gx) {
+      PatchSite p;
+      p.x = gx * sp;
+      p.y = gy * sp;
+      p.x0 = std::max(-r, -p.x);
+      p.x1 = std::min(r, w - 1 - p.x);
+      p.y0 = std::max(-r, -p.y);
+      p.y1 = std::min(r, h - 1 - p.y);
+      bool touches_t = false;
+      for (int dy = p.y0; dy <= p.y1 && !touches_t; ++dy)
+        for (int dx = p.x0; dx <= p.x1; ++dx)
+          if (lv.mask[static_cast<std::size_t>(p.y + dy) * w + p.x + dx]) {
+            touches_t = true;
+            break;
+          }
+      if (!touches_t) continue;
+      // ȳ = mean of x_p(p+d) − d·step, spread = Σ‖·−ȳ‖² (two passes in double for accuracy).
+      double sx = 0, sy = 0;
+      for (int dy = p.y0; dy <= p.y1; ++dy) {
+        const float* c = lv.coords->row<float>(p.y + dy);
+        for (int dx = p.x0; dx <= p.x1; ++dx) {
+          sx += static_cast<double>(c[2 * (p.x + dx)]) * lv.norm - static_cast<double>(dx) * lv.step_x;
+          sy += static_cast<double>(c[2 * (p.x + dx) + 1]) * lv.norm - static_cast<double>(dy) * lv.step_y;
+        }
+      }
+      const double n = p.pixels(), mx = sx / n, my = sy / n;
+      double spread = 0;
+      for (int dy = p.y0; dy <= p.y1; ++dy) {
+        const float* c = lv.coords->row<float>(p.y + dy);
+        for (int dx = p.x0; dx <= p.x1; ++dx) {
+          const double ex =
+              static_cast<double>(c[2 * (p.x + dx)]) * lv.norm - static_cast<double>(dx) * lv.step_x - mx;
+          const double ey =
+              static_cast<double>(c[2 * (p.x + dx) + 1]) * lv.norm - static_cast<double>(dy) * lv.step_y - my;
+          spread += ex * ex + ey * ey;
+        }
+      }
+      p.cx = static_cast<float>(mx);
+      p.cy = static_cast<float>(my);
+      p.spread = static_cast<float>(spread);
+      s.grid[static_cast<std::size_t>(gy) * s.grid_width + gx] = static_cast<std::int32_t>(s.list.size());
+      s.list.push_back(p);
+      s.full.push_back({-p.x0, -p.y0, lv.ew - 1 - p.x1, lv.eh - 1 - p.y1});
+    }
+  }
+  return s;
+}
+
+// The last matches of a level, for starting the next one.
+struct Coarse {
+  Sites sites;
+  std::vector<Match> matches;
+  int exemplar_width = 0, exemplar_height = 0, width = 0, height = 0;
+};
+
+// Matches for the sites of a finer level from the coarser level's: the coarse site nearest to
+// where a fine site's centre falls, shifted by that offset inside its patch, scaled to the finer
+// exemplar and clamped into the site's full window. Sites no coarse site reaches take the exemplar
+// patch at their BackwardMap coordinate.
+std::vector<std::int32_t> upsample(const Coarse& c, const Sites& fine, const Level& lv, int r, int spacing) {
+  std::vector<std::int32_t> out(fine.list.size());
+  for (std::size_t i = 0; i < fine.list.size(); ++i) {
+    const PatchSite& f = fine.list[i];
+    const double pcx = (f.x + 0.5) * c.width / lv.w - 0.5, pcy = (f.y + 0.5) * c.height / lv.h - 0.5;
+    const int cx = std::clamp(static_cast<int>(std::lround(pcx)), 0, c.width - 1);
+    const int cy = std::clamp(static_cast<int>(std::lround(pcy)), 0, c.height - 1);
+    int best = -1, best_d = std::numeric_limits<int>::max();
+    const int gx0 = std::max(0, (cx - r + spacing - 1) / spacing);
+    const int gx1 = std::min(c.sites.grid_width - 1, (cx + r) / spacing);
+    const int gy0 = std::max(0, (cy - r + spacing - 1) / spacing);
+    const int gy1 = std::min(c.sites.grid_height - 1, (cy + r) / spacing);
+    for (int gy = gy0; gy <= gy1; ++gy)
+      for (int gx = gx0; gx <= gx1; ++gx) {
+        const std::int32_t si = c.sites.grid[static_cast<std::size_t>(gy) * c.sites.grid_width + gx];
+        if (si < 0) continue;
+        const PatchSite& s = c.sites.list[si];
+        const int d = (s.x - cx) * (s.x - cx) + (s.y - cy) * (s.y - cy);
+        if (d < best_d) best_d = d, best = si;
+      }
+    double fx, fy;
+    if (best >= 0) {
+      const PatchSite& s = c.sites.list[best];
+      const std::int32_t q = c.matches[best].index;
+      const double ecx = q % c.exemplar_width + (pcx - s.x), ecy = q / c.exemplar_width + (pcy - s.y);
+      fx = (ecx + 0.5) * lv.ew / c.exemplar_width - 0.5;
+      fy = (ecy + 0.5) * lv.eh / c.exemplar_height - 0.5;
+    } else {
+      fx = (f.cx - lv.origin_x) / lv.step_x;
+      fy = (f.cy - lv.origin_y) / lv.step_y;
+    }
+    const SearchWindow& full = fine.full[i];
+    const int qx = static_cast<int>(std::clamp<double>(std::round(fx), full.x0, full.x1));
+    const int qy = static_cast<int>(std::clamp<double>(std::round(fy), full.y0, full.y1));
+    out[i] = qy * lv.ew + qx;
+  }
+  return out;
+}
+
+// A window of area fraction f of the exemplar (sides √f·W x √f·H) centred on the match, shifted
+// inside the site's full window.
+SearchWindow window_around(const SearchWindow& full, int mx, int my, float f, int ew, int eh) {
+  const float side = std::sqrt(f);
+  const int ww = std::clamp(static_cast<int>(std::lround(side * ew)), 1, full.x1 - full.x0 + 1);
+  const int wh = std::clamp(static_cast<int>(std::lround(side * eh)), 1, full.y1 - full.y0 + 1);
+  SearchWindow w;
+  w.x0 = std::clamp(mx - ww / 2, full.x0, full.x1 - ww + 1);
+  w.y0 = std::clamp(my - wh / 2, full.y0, full.y1 - wh + 1);
+  w.x1 = w.x0 + ww - 1;
+  w.y1 = w.y0 + wh - 1;
+  return w;
+}
+
+// M(Z_p; Z_q) / μ of equ:nmetric for the current output, in double: the energy every backend
+// reports, computed by this one piece of code.
+double site_distance(const Level& lv, const Image& out, const PatchSite& s, std::int32_t q, float omega) {
+  const int qx = q % lv.ew, qy = q / lv.ew;
+  double colour = 0;
+  for (int dy = s.y0; dy <= s.y1; ++dy) {
+    const float* o = out.row<float>(s.y + dy) + 3 * (s.x + s.x0);
+    const float* e = lv.exemplar->row<float>(qy + dy) + 3 * (qx + s.x0);
+    for (int i = 0; i < 3 * (s.x1 - s.x0 + 1); ++i) {
+      const double d = static_cast<double>(o[i]) - e[i];
+      colour += d * d;
+    }
+  }
+  const float spatial = detail::spatial_term(s, lv.origin_x + qx * lv.step_x, lv.origin_y + qy * lv.step_y);
+  return colour + static_cast<double>(omega) * spatial;
+}
+
+// Fixed groups of sites for the M-step (a hash of the grid position, so neither the site order
+// nor the thread count matters).
+std::vector<std::vector<std::size_t>> penalty_groups(const Sites& sites, int groups, int spacing) {
+  std::vector<std::vector<std::size_t>> out(static_cast<std::size_t>(groups));
+  for (std::size_t i = 0; i < sites.list.size(); ++i) {
+    std::uint32_t hsh = static_cast<std::uint32_t>(sites.list[i].x / spacing) * 0x9E3779B1u ^
+                        (static_cast<std::uint32_t>(sites.list[i].y / spacing) + 0x7F4A7C15u) * 0x85EBCA77u;
+    hsh ^= hsh >> 15;
+    hsh *= 0x2C1B3C6Du;
+    hsh ^= hsh >> 13;
+    out[hsh % static_cast<std::uint32_t>(groups)].push_back(i);
+  }
+  return out;
+}
+
+}  // namespace
+
+void validate(const SynthesisOptions& o) {
+  if (o.levels < 1 || o.levels > 8)
+    usage("synthesis levels " + std::to_string(o.levels) + " is out of range 1..8");
+  const auto n = static_cast<std::size_t>(o.levels);
+  if (o.omega.size() != n || o.max_iterations.size() != n || o.window_fraction.size() != n)
+    usage("synthesis omega, max_iterations and window_fraction must have one entry per level (" +
+          std::to_string(o.levels) + ")");
+  for (float w : o.omega)
+    if (!(w >= 0.0f && w < 1e30f)) usage("synthesis omega " + std::to_string(w) + " is out of range 0..1e30");
+  for (int it : o.max_iterations)
+    if (it < 1 || it > 1000)
+      usage("synthesis max_iterations " + std::to_string(it) + " is out of range 1..1000");
+  for (float f : o.window_fraction)
+    if (!(f > 0.0f && f <= 1.0f))
+      usage("synthesis window_fraction " + std::to_string(f) + " is out of range (0,1]");
+  if (!(o.beta >= 0.0f && o.beta < 1e6f))
+    usage("synthesis beta " + std::to_string(o.beta) + " is out of range 0..1e6");
+  if (o.patch_size < 3 || o.patch_size > 15 || o.patch_size % 2 == 0)
+    usage("synthesis patch_size " + std::to_string(o.patch_size) + " must be odd and in 3..15");
+  if (o.spacing < 1 || o.spacing > (o.patch_size + 1) / 2)
+    usage("synthesis spacing " + std::to_string(o.spacing) + " is out of range 1.." +
+          std::to_string((o.patch_size + 1) / 2) + " (patches must cover every pixel)");
+  if (o.penalty_groups < 1 || o.penalty_groups > 64)
+    usage("synthesis penalty_groups " + std::to_string(o.penalty_groups) + " is out of range 1..64");
+  if (!(o.tolerance >= 0.0)) usage("synthesis tolerance " + std::to_string(o.tolerance) + " must be >= 0");
+  if (!(o.whole_image_threshold >= 0.0f))
+    usage("synthesis whole_image_threshold " + std::to_string(o.whole_image_threshold) + " must be >= 0");
+}
+
+SynthesisResult synthesize(const SynthesisInput& input, const SynthesisOptions& options,
+                           SynthesisBackend& backend, const JobControl& job, const PreviewSink& preview) {
+  validate(options);
+  Image exemplar_store, initial_store;
+  const Image& exemplar = rgb_f32(input.exemplar, exemplar_store, "synthesis exemplar");
+  job.check_cancel();
+  const Image& initial = rgb_f32(input.initial, initial_store, "synthesis initial result");
+  job.check_cancel();
+  const int ew = exemplar.width(), eh = exemplar.height();
+  const int w = initial.width(), h = initial.height();
+  if (ew < options.patch_size || eh < options.patch_size)
+    usage("synthesis exemplar " + size_str(ew, eh) + " is smaller than a " +
+          std::to_string(options.patch_size) + "x" + std::to_string(options.patch_size) + " patch");
+  const Image& bmap = input.backward_map;
+  if (bmap.channels() != 2 || bmap.type() != SampleType::f32 || bmap.width() != w || bmap.height() != h)
+    usage("synthesis backward map is " + size_str(bmap.width(), bmap.height()) + "x" +
+          std::to_string(bmap.channels()) + "; expected 2-channel f32 of " + size_str(w, h));
+  for (int y = 0; y < h; ++y) {
+    if ((y & 63) == 0) job.check_cancel();
+    const float* s = bmap.row<float>(y);
+    for (int i = 0; i < 2 * w; ++i)
+      if (!std::isfinite(s[i]))
+        throw Error(ErrorKind::bad_input, "synthesis backward map has a non-finite value at (" +
+                                              std::to_string(i / 2) + ", " + std::to_string(y) + ")");
+  }
+  Image ex_mask = binary_mask(input.exemplar_mask, ew, eh, "synthesis exemplar mask");
+  Image out_mask = binary_mask(input.initial_mask, w, h, "synthesis initial mask");
+  job.check_cancel();
+
+  SynthesisResult result;
+  result.t_fraction = 1.0;
+  if (!ex_mask.empty()) {
+    std::size_t t = 0;
+    for (int y = 0; y < eh; ++y)
+      for (int x = 0; x < ew; ++x) t += ex_mask.row<std::uint8_t>(y)[x] != 0;
+    result.t_fraction = static_cast<double>(t) / (static_cast<double>(ew) * eh);
+  }
+  if (result.t_fraction == 0.0) usage("synthesis exemplar mask has no T-region pixels");
+  result.whole_image = result.t_fraction > options.whole_image_threshold;
+  if (result.whole_image) {
+    ex_mask = Image();
+    out_mask = Image();
+  }
+  if (!out_mask.empty()) {
+    bool any = false;
+    for (int y = 0; y < h && !any; ++y)
+      for (int x = 0; x < w; ++x)
+        if (out_mask.row<std::uint8_t>(y)[x]) {
+          any = true;
+          break;
+        }
+    if (!any) {  // nothing to synthesize
+      result.output = initial;
+      return result;
+    }
+  }
+
+  // Levels whose exemplar would be under two patches on a side are dropped from the coarse end;
+  // the per-level options are then read from their fine end.
+  auto level_size = [](int n, int shift) {
+    return std::max(1, static_cast<int>(std::lround(std::ldexp(static_cast<double>(n), -shift))));
+  };
+  int levels = options.levels;
+  while (levels > 1 &&
+         std::min(level_size(ew, levels - 1), level_size(eh, levels - 1)) < 2 * options.patch_size)
+    --levels;
+
+  const int r = options.patch_size / 2;
+  const float norm = 1.0f / static_cast<float>(std::max(ew, eh));  // normalized coordinates
+  Image previous_output;
+  Coarse coarse;
+  for (int l = 0; l < levels; ++l) {
+    const auto level_start = Clock::now();
+    job.check_cancel();
+    const int shift = levels - 1 - l;
+    Level lv;
+    lv.index = options.levels - levels + l;
+    lv.ew = level_size(ew, shift);
+    lv.eh = level_size(eh, shift);
+    lv.w = level_size(w, shift);
+    lv.h = level_size(h, shift);
+    lv.norm = norm;
+    auto at_level = [&](const Image& full, int lw, int lh, Image& store) -> const Image* {
+      if (full.width() == lw && full.height() == lh) return &full;
+      store = resized(full, lw, lh, cv::INTER_AREA);
+      return &store;
+    };
+    lv.exemplar = at_level(exemplar, lv.ew, lv.eh, lv.exemplar_store);
+    lv.initial = at_level(initial, lv.w, lv.h, lv.initial_store);
+    lv.coords = at_level(bmap, lv.w, lv.h, lv.coords_store);
+    lv.candidates = level_mask(ex_mask, lv.ew, lv.eh, false);
+    if (std::find(lv.candidates.begin(), lv.candidates.end(), 1) == lv.candidates.end())
+      lv.candidates = level_mask(ex_mask, lv.ew, lv.eh, true);  // a thin T-region vanished here
+    lv.mask = level_mask(out_mask, lv.w, lv.h, false);
+    // Area averaging maps exemplar pixel i of this level to the centre of its footprint,
+    // (i + 0.5)·(W / W_l) − 0.5 full-resolution pixels: the same place the averaged BackwardMap
+    // of an identity plan puts it.
+    lv.step_x = static_cast<float>(ew) / lv.ew * norm;
+    lv.step_y = static_cast<float>(eh) / lv.eh * norm;
+    lv.origin_x = (0.5f * static_cast<float>(ew) / lv.ew - 0.5f) * norm;
+    lv.origin_y = (0.5f * static_cast<float>(eh) / lv.eh - 0.5f) * norm;
+    job.check_cancel();
+
+    Image out = *lv.initial;
+    const Sites sites = make_sites(lv, options, job);
+    const std::size_t ns = sites.list.size();
+    LevelReport report;
+    report.level = lv.index;
+    report.width = lv.w;
+    report.height = lv.h;
+    report.exemplar_width = lv.ew;
+    report.exemplar_height = lv.eh;
+    report.sites = static_cast<int>(ns);
+    report.omega = options.omega[lv.index];
+    const float omega = report.omega, beta = options.beta;
+    const float fraction = options.window_fraction[lv.index];
+    const int max_it = options.max_iterations[lv.index];
+    std::vector<Match> level_matches;
+
+    if (ns > 0) {
+      ExemplarLevel el;
+      el.colour = lv.exemplar->view();
+      el.candidates = byte_view(lv.candidates, lv.ew, lv.eh);
+      el.origin_x = lv.origin_x;
+      el.origin_y = lv.origin_y;
+      el.step_x = lv.step_x;
+      el.step_y = lv.step_y;
+      el.patch_size = options.patch_size;
+      backend.begin_level(el, job);
+
+      std::vector<std::int32_t> counts(static_cast<std::size_t>(lv.ew) * lv.eh, 0);
+      std::vector<std::int32_t> prev(ns, -1);
+      std::vector<float> weights(ns, 1.0f);
+      auto vote_request = [&](std::span<const Match> m) {
+        VoteRequest vr;
+        vr.output = out.view();
+        vr.mask = byte_view(lv.mask, lv.w, lv.h);
+        vr.sites = sites.list;
+        vr.matches = m;
+        vr.weights = weights;
+        vr.site_grid = sites.grid;
+        vr.grid_width = sites.grid_width;
+        vr.grid_height = sites.grid_height;
+        vr.spacing = options.spacing;
+        return vr;
+      };
+
+      // The starting estimate of a finer level, on T' pixels only.
+      if (!previous_output.empty()) {
+        if (options.upsample_matches && !coarse.matches.empty()) {
+          // The upsampled matches also seed the first (full) search: a tight bound from the start.
+          prev = upsample(coarse, sites, lv, r, options.spacing);
+          std::vector<Match> seeded(ns);
+          for (std::size_t i = 0; i < ns; ++i) seeded[i].index = prev[i];
+          backend.vote(vote_request(seeded), job);
+        } else {
+          const Image up = resized(previous_output, lv.w, lv.h, cv::INTER_LINEAR);
+          for (int y = 0; y < lv.h; ++y)
+            for (int x = 0; x < lv.w; ++x)
+              if (lv.mask[static_cast<std::size_t>(y) * lv.w + x])
+                std::copy_n(up.row<float>(y) + 3 * x, 3, out.row<float>(y) + 3 * x);
+        }
+      }
+      previous_output = Image();
+
+      std::vector<double> prev_distance(ns, 0.0), distance(ns), start_weight(ns, 1.0);
+      std::vector<Match> matches(ns);
+      std::vector<SearchWindow> windows(ns);
+      const auto groups =
+          penalty_groups(sites, std::min<int>(options.penalty_groups, static_cast<int>(ns)), options.spacing);
+      std::vector<PatchSite> g_sites;
+      std::vector<SearchWindow> g_windows;
+      std::vector<std::int32_t> g_prev;
+      std::vector<Match> g_matches;
+      for (int k = 0; k < max_it; ++k) {
+        job.check_cancel();
+        const auto iteration_start = Clock::now();
+        for (std::size_t i = 0; i < ns; ++i)
+          windows[i] = (k == 0 || fraction >= 1.0f) ? sites.full[i]
+                                                    : window_around(sites.full[i], prev[i] % lv.ew,
+                                                                    prev[i] / lv.ew, fraction, lv.ew, lv.eh);
+        // The M-step, group after group. t_q = how many sites use exemplar patch q now; a site's
+        // own current use is not counted against it (else every used patch would be abandoned
+        // at the next step). μ_p, the weight of site p in equ:energy and in the E-step, is the
+        // penalty it searched under; start_weight the same penalty for its previous match.
+        std::fill(counts.begin(), counts.end(), 0);
+        for (std::size_t i = 0; i < ns; ++i)
+          if (prev[i] >= 0) ++counts[prev[i]];
+        int changed = 0;
+        for (const auto& group : groups) {
+          if (group.empty()) continue;
+          g_sites.clear();
+          g_windows.clear();
+          g_prev.clear();
+          for (std::size_t i : group) {
+            g_sites.push_back(sites.list[i]);
+            g_windows.push_back(windows[i]);
+            g_prev.push_back(prev[i]);
+          }
+          g_matches.assign(group.size(), Match{});
+          SearchRequest sr;
+          sr.output = out.view();
+          sr.sites = g_sites;
+          sr.windows = g_windows;
+          sr.previous = g_prev;
+          sr.counts = counts;
+          sr.omega = omega;
+          sr.beta = beta;
+          backend.nearest_neighbours(sr, g_matches, job);
+          for (std::size_t j = 0; j < group.size(); ++j) {
+            const std::size_t i = group[j];
+            const std::int32_t q = g_matches[j].index;
+            if (q < 0 || q >= lv.ew * lv.eh)
+              throw Error(ErrorKind::internal, "synthesis backend returned no match");
+            matches[i] = g_matches[j];
+            weights[i] = 1.0f + beta * static_cast<float>(std::max(counts[q] - (q == prev[i] ? 1 : 0), 0));
+            if (prev[i] >= 0) start_weight[i] = 1.0 + beta * std::max(counts[prev[i]] - 1, 0);
+            changed += q != prev[i];
+          }
+          for (std::size_t j = 0; j < group.size(); ++j) {
+            const std::size_t i = group[j];
+            if (prev[i] >= 0) --counts[prev[i]];
+            ++counts[matches[i].index];
+          }
+        }
+        // The new matches against O^{k-1}, between the two steps.
+        double searched = 0;
+        for (std::size_t i = 0; i < ns; ++i) {
+          if ((i & 8191) == 0) job.check_cancel();
+          searched += weights[i] * site_distance(lv, out, sites.list[i], matches[i].index, omega);
+        }
+        backend.vote(vote_request(matches), job);
+
+        // equ:energy after the E-step, and the previous state under the same penalties.
+        double energy = 0, start = 0, displacement = 0;
+        for (std::size_t i = 0; i < ns; ++i) {
+          if ((i & 8191) == 0) job.check_cancel();
+          const std::int32_t q = matches[i].index;
+          distance[i] = site_distance(lv, out, sites.list[i], q, omega);
+          energy += weights[i] * distance[i];
+          if (k > 0) start += start_weight[i] * prev_distance[i];
+          const double dx = lv.origin_x + (q % lv.ew) * lv.step_x - sites.list[i].cx;
+          const double dy = lv.origin_y + (q / lv.ew) * lv.step_y - sites.list[i].cy;
+          displacement += std::sqrt(dx * dx + dy * dy);
+        }
+        level_matches = matches;
+        for (std::size_t i = 0; i < ns; ++i) prev[i] = matches[i].index;
+        prev_distance.swap(distance);
+
+        report.energy.push_back(energy);
+        report.start_energy.push_back(k == 0 ? std::numeric_limits<double>::quiet_NaN() : start);
+        report.search_energy.push_back(searched);
+        report.changed.push_back(changed);
+        report.mean_displacement.push_back(displacement / static_cast<double>(ns));
+        report.max_reuse = *std::max_element(counts.begin(), counts.end());
+        report.iterations = k + 1;
+        report.iteration_ms.push_back(
+            std::chrono::duration<double, std::milli>(Clock::now() - iteration_start).count());
+
+        job.report({"synthesis", lv.index, k, energy,
+                    (l + static_cast<double>(k + 1) / max_it) / static_cast<double>(levels)});
+        if (preview) preview({lv.index, options.levels, k, energy, std::make_shared<const Image>(out)});
+        if (k > 0) {
+          const double before = report.energy[k - 1];
+          if (changed == 0 || std::abs(energy - before) <= options.tolerance * before) {
+            report.converged = true;
+            break;
+          }
+        }
+      }
+    }
+    report.ms = std::chrono::duration<double, std::milli>(Clock::now() - level_start).count();
+    result.levels.push_back(std::move(report));
+    previous_output = std::move(out);
+    coarse.sites = sites;
+    coarse.matches = std::move(level_matches);
+    coarse.exemplar_width = lv.ew;
+    coarse.exemplar_height = lv.eh;
+    coarse.width = lv.w;
+    coarse.height = lv.h;
+  }
+  // The finest level has the target size and its pixels outside T' were never written.
+  result.output = std::move(previous_output);
+  return result;
+}
+
+}  // namespace retarget

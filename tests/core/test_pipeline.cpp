@@ -1,0 +1,144 @@
+// The Pipeline recomputes exactly the stages an edit invalidates, reports errors as values, and
+// the worker delivers results and stops promptly.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdint>
+#include <thread>
+
+#include "retarget/error.hpp"
+#include "retarget/io.hpp"
+#include "retarget/pipeline.hpp"
+#include "retarget/visualize.hpp"
+
+using retarget::Pipeline;
+using retarget::ResizeMethod;
+using retarget::Stage;
+
+namespace {
+
+// The dandelions sample at a third of its size: small enough for synthesis in a unit test.
+retarget::Photo small_sample() {
+  retarget::Photo p = retarget::load_photo(std::string(RETARGET_SAMPLES_DIR) + "/dandelions.jpg");
+  p.pixels = retarget::resize_image(p.pixels, 160, 90, retarget::Resample::linear);
+  return p;
+}
+
+int runs(const Pipeline& p, Stage s) { return p.stats(s).runs; }
+
+}  // namespace
+
+TEST(Pipeline, RecomputesOnlyInvalidatedStages) {
+  Pipeline p(small_sample());
+  p.set_method(ResizeMethod::synthesis);
+  p.set_target(110, 90);
+  p.run({});
+  for (Stage s : {Stage::texture, Stage::tmask, Stage::significance, Stage::smoothing, Stage::plan, Stage::replay,
+                  Stage::synthesis, Stage::merge})
+    EXPECT_EQ(runs(p, s), 1) << retarget::to_string(s);
+  ASSERT_TRUE(p.results().result);
+  EXPECT_EQ(p.results().result->width(), 110);
+  EXPECT_EQ(p.results().result->height(), 90);
+
+  // Nothing changed: nothing runs.
+  p.run({});
+  EXPECT_EQ(runs(p, Stage::merge), 1);
+
+  // A new target size: the plan and after, not the analysis or the smoothing.
+  p.set_target(120, 90);
+  p.run({});
+  EXPECT_EQ(runs(p, Stage::texture), 1);
+  EXPECT_EQ(runs(p, Stage::significance), 1);
+  EXPECT_EQ(runs(p, Stage::smoothing), 1);
+  EXPECT_EQ(runs(p, Stage::plan), 2);
+  EXPECT_EQ(runs(p, Stage::merge), 2);
+  EXPECT_EQ(p.results().result->width(), 120);
+
+  // A protect stroke: significance and after, not the texture detection or the T-mask.
+  retarget::Stroke protect;
+  protect.tool = retarget::StrokeTool::protect;
+  protect.radius = 8;
+  protect.points = {{40, 40}};
+  p.set_strokes({protect});
+  p.run({});
+  EXPECT_EQ(runs(p, Stage::texture), 1);
+  EXPECT_EQ(runs(p, Stage::tmask), 1);
+  EXPECT_EQ(runs(p, Stage::significance), 2);
+  EXPECT_EQ(runs(p, Stage::smoothing), 1);
+  EXPECT_EQ(p.results().significance->row<float>(40)[40], 1.0f);
+
+  // A T-mask stroke: the T-mask and after, not the detection.
+  retarget::Stroke add;
+  add.tool = retarget::StrokeTool::tmask_add;
+  add.radius = 6;
+  add.points = {{10, 10}};
+  p.set_strokes({protect, add});
+  p.run({});
+  EXPECT_EQ(runs(p, Stage::texture), 1);
+  EXPECT_EQ(runs(p, Stage::tmask), 2);
+  EXPECT_EQ(runs(p, Stage::significance), 3);
+  EXPECT_EQ(p.results().tmask->row<std::uint8_t>(10)[10], 255);
+}
+
+TEST(Pipeline, MethodsWithoutSynthesisSkipIt) {
+  Pipeline p(small_sample());
+  p.set_method(ResizeMethod::seam);
+  p.set_target(100, 90);
+  p.run({});
+  EXPECT_EQ(runs(p, Stage::synthesis), 0);
+  EXPECT_EQ(runs(p, Stage::smoothing), 0);
+  EXPECT_EQ(p.results().result, p.results().initial);
+  p.set_method(ResizeMethod::scale);
+  p.run({});
+  EXPECT_EQ(runs(p, Stage::texture), 1);  // scaling needs no analysis; the earlier one stays cached
+  EXPECT_EQ(p.results().result->width(), 100);
+}
+
+TEST(Pipeline, ImpossibleSizeIsAnErrorValue) {
+  Pipeline p(small_sample());
+  p.set_method(ResizeMethod::seam);
+  p.set_target(1000, 90);  // more than 4x the 160-px source
+  try {
+    p.run({});
+    FAIL() << "no error";
+  } catch (const retarget::Error& e) {
+    EXPECT_EQ(e.kind(), retarget::ErrorKind::usage);
+    EXPECT_NE(std::string(e.what()).find("out of range"), std::string::npos) << e.what();
+  }
+}
+
+TEST(PipelineWorker, DeliversResultsAndCancelsPromptly) {
+  retarget::Photo photo = retarget::load_photo(std::string(RETARGET_SAMPLES_DIR) + "/dandelions.jpg");
+  retarget::PipelineWorker worker(std::move(photo));
+  retarget::PipelineJob job;
+  job.generation = 1;
+  job.target_width = 250;
+  job.target_height = 281;
+  job.method = ResizeMethod::synthesis;
+  worker.submit(job);
+  // Let it get into the heavy stages, then cancel and time how long it takes to go idle.
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  const auto t0 = std::chrono::steady_clock::now();
+  worker.cancel();
+  while (worker.busy()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_LT(ms, 100.0);
+  bool cancelled = false;
+  for (const auto& e : worker.drain()) cancelled |= e.kind == retarget::PipelineEvent::Kind::cancelled;
+  EXPECT_TRUE(cancelled);
+
+  // A fast job runs to the end and reports its results with the generation it was given.
+  job.generation = 2;
+  job.method = ResizeMethod::seam;
+  worker.submit(job);
+  while (worker.busy()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  bool finished = false;
+  for (const auto& e : worker.drain())
+    if (e.kind == retarget::PipelineEvent::Kind::finished) {
+      finished = true;
+      EXPECT_EQ(e.generation, 2u);
+      ASSERT_TRUE(e.results.result);
+      EXPECT_EQ(e.results.result->width(), 250);
+    }
+  EXPECT_TRUE(finished);
+}
