@@ -298,8 +298,10 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
             v = std::clamp(v, 1.0f / 255.0f, 254.0f / 255.0f);
           }
       }
-      paint_where(significance, edits_.protect, 1.0f);
+      // Protect wins over discard where both masks are set, as in corrections.hpp: a removed
+      // region cannot be brought back later, a kept one can still be edited.
       paint_where(significance, edits_.discard, 0.0f);
+      paint_where(significance, edits_.protect, 1.0f);
       apply_strokes(edits_.strokes, 1.0f, nullptr, &significance);
       results_.significance = share(std::move(significance));
       break;
