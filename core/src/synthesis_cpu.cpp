@@ -7,12 +7,16 @@
 //  1. the spatial term needs no pixels (PatchSite's closed form), and μ >= 1, so rows and then
 //     x-ranges of the window that lie too far from the site's BackwardMap coordinate are skipped
 //     in O(1);
-//  2. the colour SSD is bounded below by the squared distance of the patches' projections onto
-//     the first kDims principal components of the level's exemplar patches (an orthonormal
-//     projection never lengthens a vector), computed for all candidates of a row in one
-//     vectorizable pass;
-//  3. the remaining candidates get the SSD row by row, stopping as soon as the partial sum
-//     exceeds what the best allows.
+//  2. the colour SSD ‖a − b‖² is bounded below by ‖Uᵀ(a − b)‖² + (‖r_a‖ − ‖r_b‖)², U an
+//     orthonormal basis of the dominant kDims-dimensional principal subspace of the level's
+//     exemplar patches and r the part of a (centred) patch outside it (Pythagoras and the
+//     triangle inequality), computed for all candidates of a row in one vectorizable pass from
+//     per-candidate tables built once per level;
+//  3. the remaining candidates (typically 1-5 %) get the SSD row by row, stopping as soon as the
+//     partial sum exceeds what the best allows.
+// Measured on 500-px photos this visits ~6 % of the window in step 2 and evaluates ~2 % of those
+// in step 3 during a first full search; high-entropy textures (random coloured texels) need ~3x
+// more.
 // Every bound is loosened by a margin larger than its float rounding error, so no candidate whose
 // exactly computed cost could win is ever skipped. The winner is the smallest (cost, index) pair,
 // which makes the result independent of the visiting order and of the thread count.
@@ -34,7 +38,7 @@ namespace retarget {
 
 namespace {
 
-constexpr int kDims = 4;           // principal components in the lower bound (4 beat 2, 6, 8 and 12)
+constexpr int kDims = 4;           // principal directions in the bound (measured: 4 beats 2, 3, 6, 8 and 12)
 constexpr int kPcaSamples = 2048;  // patches sampled to estimate them (a few ms)
 constexpr int kSubspaceIterations = 30;
 constexpr float kInf = std::numeric_limits<float>::infinity();
@@ -114,10 +118,12 @@ class CpuBackend final : public SynthesisBackend {
     const SearchRequest* rq;
     const float* mu;  // 1 + β·t_q per exemplar pixel
     float eps;        // error bound of one projection difference
+    float res_eps;    // error bound of one residual-norm difference
   };
 
   void project(const float* rows, std::size_t row_stride, float* out) const;
   Match search(const Query& qc, std::size_t site, Scratch& sc, const JobControl& job) const;
+  float residual(const float* rows, std::size_t row_stride) const;
 
   int threads_;
   int ew_ = 0, eh_ = 0, patch_ = 0, r_ = 0;
@@ -129,7 +135,9 @@ class CpuBackend final : public SynthesisBackend {
   std::vector<float> basis_;    // dims_ rows over the RGBX patch layout (X weights 0)
   Buffer<float> proj_;          // dims_ planes of ew_*eh_: projections of full patches (only
                                 // the centres where a whole patch fits are written)
-  float ex_max_ = 1.0f;         // largest |value| in the exemplar
+  Buffer<float> residual_;      // per centre: ‖(I − UUᵀ)(patch − mean)‖, the part the basis misses
+  std::vector<double> basis_d_, mean_d_;  // the orthonormal basis U and sample mean, RGB layout
+  float ex_max_ = 1.0f;                   // largest |value| in the exemplar
   bool ready_ = false;
 };
 
@@ -142,6 +150,25 @@ void CpuBackend::project(const float* rows, std::size_t row_stride, float* out) 
     for (int dy = 0; dy < patch_; ++dy) s += dot4(b + dy * len, rows + dy * row_stride, len);
     out[j] = s;
   }
+}
+
+// ‖(I − UUᵀ)(patch − mean)‖ in double for the patch at rows, rows + row_stride, ... (RGBX): with
+// the projections it bounds the SSD from below (see search()).
+float CpuBackend::residual(const float* rows, std::size_t row_stride) const {
+  const int d3 = 3 * patch_ * patch_;
+  double centred[3 * 15 * 15];
+  for (int dy = 0, i = 0; dy < patch_; ++dy)
+    for (int dx = 0; dx < patch_; ++dx)
+      for (int k = 0; k < 3; ++k, ++i) centred[i] = rows[dy * row_stride + 4 * dx + k] - mean_d_[i];
+  double norm2 = 0;
+  for (int i = 0; i < d3; ++i) norm2 += centred[i] * centred[i];
+  for (int j = 0; j < dims_; ++j) {
+    const double* u = basis_d_.data() + static_cast<std::size_t>(j) * d3;
+    double p = 0;
+    for (int i = 0; i < d3; ++i) p += u[i] * centred[i];
+    norm2 -= p * p;
+  }
+  return static_cast<float>(std::sqrt(std::max(norm2, 0.0)));
 }
 
 void CpuBackend::begin_level(const ExemplarLevel& ex, const JobControl& job) {
@@ -278,6 +305,8 @@ void CpuBackend::begin_level(const ExemplarLevel& ex, const JobControl& job) {
     orthonormalize(y);
     q.swap(y);
   }
+  basis_d_ = q;
+  mean_d_ = mean;
   basis_.assign(static_cast<std::size_t>(dims_) * patch_ * patch_ * 4, 0.0f);
   for (int j = 0; j < dims_; ++j) {
     const double* e = q.data() + static_cast<std::size_t>(j) * d3;
@@ -286,13 +315,15 @@ void CpuBackend::begin_level(const ExemplarLevel& ex, const JobControl& job) {
       for (int k = 0; k < 3; ++k) b[4 * p + k] = static_cast<float>(e[3 * p + k]);
   }
   float* proj = proj_.reserve(static_cast<std::size_t>(dims_) * npix);
+  float* res = residual_.reserve(npix);
   detail::parallel_chunks(fh, 4, threads_, job, [&](int y0, int y1) {
     float out[kDims];
     for (int y = r_ + y0; y < r_ + y1; ++y)
       for (int x = r_; x < ew_ - r_; ++x) {
-        project(ex4 + 4 * (static_cast<std::size_t>(y - r_) * ew_ + x - r_),
-                4 * static_cast<std::size_t>(ew_), out);
+        const float* rows = ex4 + 4 * (static_cast<std::size_t>(y - r_) * ew_ + x - r_);
+        project(rows, 4 * static_cast<std::size_t>(ew_), out);
         for (int j = 0; j < dims_; ++j) proj[j * npix + static_cast<std::size_t>(y) * ew_ + x] = out[j];
+        res[static_cast<std::size_t>(y) * ew_ + x] = residual(rows, 4 * static_cast<std::size_t>(ew_));
       }
   });
   ready_ = true;
@@ -320,7 +351,11 @@ Match CpuBackend::search(const Query& qc, std::size_t site, Scratch& sc, const J
   }
   const bool use_pca = dims_ > 0 && cols == patch_ && rows == patch_;
   float a[kDims] = {};
-  if (use_pca) project(sc.feat.data(), 4 * static_cast<std::size_t>(patch_), a);
+  float a_residual = 0.0f;
+  if (use_pca) {
+    project(sc.feat.data(), 4 * static_cast<std::size_t>(patch_), a);
+    a_residual = residual(sc.feat.data(), 4 * static_cast<std::size_t>(patch_));
+  }
 
   Best best;
   const int len = 4 * cols;
@@ -400,6 +435,14 @@ Match CpuBackend::search(const Query& qc, std::size_t site, Scratch& sc, const J
           bound[i] += (1.0f - 1e-4f) * (d * (d - two_eps));
         }
       }
+      // What the basis misses: ‖(I−UUᵀ)(a−b)‖ >= |‖r_a‖ − ‖r_b‖| (triangle inequality), and the
+      // two squares add up exactly (Pythagoras). The norms come from double arithmetic.
+      const float* rb = residual_.data() + static_cast<std::size_t>(qy) * ew_ + xa;
+      const float two_res_eps = 2.0f * qc.res_eps;
+      for (int i = 0; i < m; ++i) {
+        const float d = std::abs(rb[i] - a_residual);
+        bound[i] += (1.0f - 1e-4f) * (d * (d - two_res_eps));
+      }
     }
     const float* mu = qc.mu + static_cast<std::size_t>(qy) * ew_ + xa;
     const std::uint8_t* valid = valid_all + static_cast<std::size_t>(qy) * ew_ + xa;
@@ -452,7 +495,11 @@ void CpuBackend::nearest_neighbours(const SearchRequest& rq, std::span<Match> ma
     for (int i = 0; i < 3 * rq.output.width; ++i) largest = std::max(largest, std::abs(o[i]));
   }
   const float len = 4.0f * patch_ * patch_;
-  const Query qc{&rq, mu, 4.0f * len * std::ldexp(1.0f, -24) * std::sqrt(3.0f * patch_ * patch_) * largest};
+  // Residual norms are exact in double up to about sqrt(d3·2^-53)·‖patch‖; rounding them to
+  // float adds 2^-24 relative. 1e-6 of the largest possible norm covers both with a wide margin.
+  const float res_eps = 1e-6f * 2.0f * std::sqrt(3.0f * patch_ * patch_) * largest;
+  const Query qc{&rq, mu, 4.0f * len * std::ldexp(1.0f, -24) * std::sqrt(3.0f * patch_ * patch_) * largest,
+                 res_eps};
   detail::parallel_chunks(static_cast<int>(ns), 8, threads_, job, [&](int b, int e) {
     Scratch sc;
     for (int i = b; i < e; ++i) matches[i] = search(qc, static_cast<std::size_t>(i), sc, job);

@@ -152,6 +152,20 @@ TEST(SeamCarving, CountMayEqualTheWidth) {
   EXPECT_THROW(retarget::remove_seams(img, seams), Error);  // nothing would be left
 }
 
+TEST(SeamCarving, HandlesOneRowAndOneColumnImages) {
+  const auto single = retarget::find_seams(noise_grey(1, 1, 1), filled(1, 1, 0.5f), 1);
+  ASSERT_EQ(single.size(), 1u);
+  EXPECT_EQ(single[0], Seam{0});
+  Image row = filled(6, 1, 0.5f);
+  row.row<float>(0)[4] = 0.1f;  // the cheapest pixel of the row goes first
+  const auto seams = retarget::find_seams(noise_grey(6, 1, 2), row, 3, {.significance_weight = 100.0f});
+  ASSERT_EQ(seams.size(), 3u);
+  EXPECT_EQ(seams[0], Seam{4});
+  EXPECT_EQ(retarget::remove_seams(row, seams).width(), 3);
+  const auto column = retarget::find_seams(noise_grey(1, 7, 3), filled(1, 7, 0.5f), 1);
+  EXPECT_EQ(column[0], Seam(7, 0));
+}
+
 TEST(SeamCarving, NeverCrossesAProtectedBlobWhileAnotherPathExists) {
   const int w = 60, h = 40;
   const Image img = noise_grey(w, h, 21);
