@@ -29,7 +29,8 @@ std::string version_text() {
   std::string text = std::string("retarget ") + RETARGET_VERSION;
 #ifdef RETARGET_HAVE_CUDA
   const retarget_cuda::DeviceInfo gpu = retarget_cuda::probe_device();
-  text += gpu.available ? "\nCUDA device: " + gpu.name : "\nCUDA: built in, no usable device (" + gpu.reason + ")";
+  text += gpu.available ? "\nCUDA device: " + gpu.name
+                        : "\nCUDA: built in, no usable device (" + gpu.reason + ")";
 #else
   text += "\nCUDA: not built in";
 #endif
@@ -85,7 +86,8 @@ void add_input_options(CLI::App& app, retarget::cli::InputOptions& in) {
                  "8-bit map replacing the computed significance: 255 = protect, 0 = remove first");
   app.add_option("--dump-dir", in.dump_dir, "Write every intermediate image here");
   app.add_option("--report", in.report, "Write per-stage times, sizes and methods as JSON");
-  app.add_option("--max-megapixels", in.max_megapixels, "Refuse photos larger than this")->capture_default_str();
+  app.add_option("--max-megapixels", in.max_megapixels, "Refuse photos larger than this")
+      ->capture_default_str();
   app.add_flag("-q,--quiet", in.quiet, "No progress output");
   app.add_flag("--overwrite", in.overwrite, "Replace existing output files (also the input itself)");
 }
@@ -97,14 +99,16 @@ int main(int argc, char** argv) {
   retarget::cli::InputOptions analyze_opt;
   std::string width, height;
 
-  CLI::App app{"Resize photos to a new aspect ratio by re-synthesizing their textures (content-aware retargeting).\n"
-               "  retarget IN -o OUT --width 50%\n"
-               "  retarget analyze IN --dump-dir DIR",
-               "retarget"};
+  CLI::App app{
+      "Resize photos to a new aspect ratio by re-synthesizing their textures (content-aware retargeting).\n"
+      "  retarget IN -o OUT --width 50%\n"
+      "  retarget analyze IN --dump-dir DIR",
+      "retarget"};
   app.set_version_flag("--version", version_text);
   app.add_option("input", opt.in.input, "Photo to resize (JPEG, PNG, TIFF or WebP)");
   app.add_option("-o,--output", opt.output, "Where to write the result (format from the extension)");
-  app.add_option("--width", width, "Target width: pixels (640) or percent of the source (50%); default unchanged");
+  app.add_option("--width", width,
+                 "Target width: pixels (640) or percent of the source (50%); default unchanged");
   app.add_option("--height", height, "Target height: pixels or percent; default unchanged");
   app.add_option("--method", opt.method, "synthesis, multiop, seam, scale or crop")
       ->capture_default_str()
@@ -117,7 +121,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   add_input_options(app, opt.in);
 
-  CLI::App* analyze = app.add_subcommand("analyze", "Detect the T-region and the significance map, dump every map");
+  CLI::App* analyze =
+      app.add_subcommand("analyze", "Detect the T-region and the significance map, dump every map");
   analyze->add_option("input", analyze_opt.input, "Photo to analyze")->required();
   add_input_options(*analyze, analyze_opt);
 

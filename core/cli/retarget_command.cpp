@@ -78,7 +78,9 @@ PipelineEdits load_edits(const InputOptions& in, const LoadOptions& lo, int widt
   return e;
 }
 
-double round3(double v) { return std::round(v * 1000.0) / 1000.0; }
+double round3(double v) {
+  return std::round(v * 1000.0) / 1000.0;
+}
 
 nlohmann::json stage_report(const Pipeline& p) {
   nlohmann::json stages = nlohmann::json::array();
@@ -92,10 +94,10 @@ nlohmann::json stage_report(const Pipeline& p) {
 }
 
 nlohmann::json texture_report(const TextureTimings& t) {
-  return {{"prepare", round3(t.prepare)}, {"reliability", round3(t.reliability)},
+  return {{"prepare", round3(t.prepare)},     {"reliability", round3(t.reliability)},
           {"threshold", round3(t.threshold)}, {"slic", round3(t.slic)},
-          {"vote", round3(t.vote)},         {"graphcut", round3(t.graphcut)},
-          {"upsample", round3(t.upsample)}, {"total", round3(t.total)}};
+          {"vote", round3(t.vote)},           {"graphcut", round3(t.graphcut)},
+          {"upsample", round3(t.upsample)},   {"total", round3(t.total)}};
 }
 
 // A map of any size as an 8-bit image of the photo's size.
@@ -106,15 +108,20 @@ Image at_photo_size(const Image& map, const Photo& photo, Resample mode) {
 void dump_analysis(const std::filesystem::path& dir, const Pipeline& p) {
   const PipelineResults& r = p.results();
   const Photo& photo = p.photo();
-  if (r.reliability) save_png(dir / "reliability.png", at_photo_size(normalized_for_display(*r.reliability, true), photo, Resample::linear));
+  if (r.reliability)
+    save_png(dir / "reliability.png",
+             at_photo_size(normalized_for_display(*r.reliability, true), photo, Resample::linear));
   if (r.tmask_raw) save_png(dir / "tmask_raw.png", at_photo_size(*r.tmask_raw, photo, Resample::nearest));
   if (r.superpixel_labels) {
-    const Image labels = resize_image(*r.superpixel_labels, photo.pixels.width(), photo.pixels.height(), Resample::nearest);
+    const Image labels =
+        resize_image(*r.superpixel_labels, photo.pixels.width(), photo.pixels.height(), Resample::nearest);
     save_png(dir / "superpixels.png", draw_superpixel_boundaries(photo.pixels, labels));
   }
   if (r.tmask) save_png(dir / "tmask.png", *r.tmask);
-  if (r.texture_saliency) save_png(dir / "texture_saliency.png", at_photo_size(*r.texture_saliency, photo, Resample::linear));
-  if (r.global_saliency) save_png(dir / "saliency.png", at_photo_size(*r.global_saliency, photo, Resample::linear));
+  if (r.texture_saliency)
+    save_png(dir / "texture_saliency.png", at_photo_size(*r.texture_saliency, photo, Resample::linear));
+  if (r.global_saliency)
+    save_png(dir / "saliency.png", at_photo_size(*r.global_saliency, photo, Resample::linear));
   if (r.significance) save_png(dir / "significance.png", *r.significance);
 }
 
@@ -135,9 +142,11 @@ void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, co
   const BackendChoice backend = parse_backend(opt.backend);
   format_from_extension(opt.output);  // fails early (usage) on an unknown output extension
   if (opt.jpeg_quality < 1 || opt.jpeg_quality > 100)
-    throw Error(ErrorKind::usage, "JPEG quality " + std::to_string(opt.jpeg_quality) + " is out of range 1..100");
+    throw Error(ErrorKind::usage,
+                "JPEG quality " + std::to_string(opt.jpeg_quality) + " is out of range 1..100");
   const LoadOptions lo = load_options_for(opt.in);
-  for (const auto* out : {&opt.output, &opt.plan_out, &opt.in.report}) refuse_existing(*out, opt.in.overwrite);
+  for (const auto* out : {&opt.output, &opt.plan_out, &opt.in.report})
+    refuse_existing(*out, opt.in.overwrite);
   std::error_code ec;
   if (!opt.in.overwrite && std::filesystem::exists(opt.output, ec) &&
       std::filesystem::equivalent(opt.in.input, opt.output, ec))
@@ -146,7 +155,8 @@ void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, co
   const auto t0 = std::chrono::steady_clock::now();
   job.report({"load", 0, 0, 0.0, 0.0});
   Photo photo = load_photo(opt.in.input, lo);
-  const double load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const double load_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   const int src_w = photo.pixels.width(), src_h = photo.pixels.height();
   const int dst_w = resolve_size(opt.width, src_w), dst_h = resolve_size(opt.height, src_h);
   PipelineEdits edits = load_edits(opt.in, lo, src_w, src_h);
@@ -158,11 +168,12 @@ void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, co
   // An impossible size is the input's fault for the CLI (exit 3), so ask for it as such.
   if (dst_w < 1 || dst_h < 1 || dst_w > 4 * src_w || dst_h > 4 * src_h)
     throw Error(ErrorKind::bad_input, "target size " + std::to_string(dst_w) + "x" + std::to_string(dst_h) +
-                                          " is out of range 1..4x the source (" + std::to_string(src_w) + "x" +
-                                          std::to_string(src_h) + ")");
+                                          " is out of range 1..4x the source (" + std::to_string(src_w) +
+                                          "x" + std::to_string(src_h) + ")");
   if (method == ResizeMethod::crop && (dst_w > src_w || dst_h > src_h))
-    throw Error(ErrorKind::bad_input, "crop cannot enlarge (" + std::to_string(src_w) + "x" + std::to_string(src_h) +
-                                          " to " + std::to_string(dst_w) + "x" + std::to_string(dst_h) + ")");
+    throw Error(ErrorKind::bad_input, "crop cannot enlarge (" + std::to_string(src_w) + "x" +
+                                          std::to_string(src_h) + " to " + std::to_string(dst_w) + "x" +
+                                          std::to_string(dst_h) + ")");
   pipeline.set_target(dst_w, dst_h);
   pipeline.run(job, {});
   const PipelineResults& r = pipeline.results();
@@ -192,9 +203,11 @@ void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, co
     job.report({"save", 0, 0, 0.0, 0.0});
     const auto ts = std::chrono::steady_clock::now();
     write(opt.output, [&] { save_photo(opt.output, result, save_options); });
-    const double save_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - ts).count();
+    const double save_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - ts).count();
     if (!opt.plan_out.empty())
-      write(opt.plan_out, [&] { write_file_atomically(opt.plan_out, plan_to_json(*r.plan), opt.in.overwrite); });
+      write(opt.plan_out,
+            [&] { write_file_atomically(opt.plan_out, plan_to_json(*r.plan), opt.in.overwrite); });
     if (!opt.in.dump_dir.empty()) {
       const auto& dir = opt.in.dump_dir;
       make_dir(dir);
@@ -233,7 +246,9 @@ void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, co
             {"channels", pipeline.photo().pixels.channels()},
             {"format", to_string(pipeline.photo().format)}}},
           {"output",
-           {{"path", opt.output.string()}, {"width", result.pixels.width()}, {"height", result.pixels.height()}}},
+           {{"path", opt.output.string()},
+            {"width", result.pixels.width()},
+            {"height", result.pixels.height()}}},
           {"method", to_string(method)},
           {"plan", {{"method", r.plan->method}, {"cost", r.plan->cost}, {"operations", r.plan->ops.size()}}},
           {"significance", opt.in.significance.empty() ? "saliency" : opt.in.significance.string()},
@@ -242,15 +257,16 @@ void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, co
           {"stages", stages},
           {"texture_ms", texture_report(r.texture_ms)},
           {"synthesis_levels", levels}};
-      write(opt.in.report, [&] { write_file_atomically(opt.in.report, report.dump(2) + "\n", opt.in.overwrite); });
+      write(opt.in.report,
+            [&] { write_file_atomically(opt.in.report, report.dump(2) + "\n", opt.in.overwrite); });
     }
   } catch (...) {
     for (const auto& p : created) std::filesystem::remove(p, ec);
     throw;
   }
   if (!opt.in.quiet)
-    std::fprintf(stderr, "retarget: wrote %s (%dx%d -> %dx%d, %s)\n", opt.output.string().c_str(), src_w, src_h,
-                 result.pixels.width(), result.pixels.height(), to_string(method));
+    std::fprintf(stderr, "retarget: wrote %s (%dx%d -> %dx%d, %s)\n", opt.output.string().c_str(), src_w,
+                 src_h, result.pixels.width(), result.pixels.height(), to_string(method));
 }
 
 void run_analyze(const InputOptions& opt, const JobControl& outer) {
@@ -263,7 +279,8 @@ void run_analyze(const InputOptions& opt, const JobControl& outer) {
 
   const auto t0 = std::chrono::steady_clock::now();
   Photo photo = load_photo(opt.input, lo);
-  const double load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const double load_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   const int w = photo.pixels.width(), h = photo.pixels.height();
   PipelineEdits edits = load_edits(opt, lo, w, h);
   Pipeline pipeline(std::move(photo));
@@ -285,8 +302,9 @@ void run_analyze(const InputOptions& opt, const JobControl& outer) {
                                    {"texture_ms", texture_report(pipeline.results().texture_ms)}};
     write_file_atomically(opt.report, report.dump(2) + "\n", opt.overwrite);
   }
-  if (!opt.quiet) std::fprintf(stderr, "retarget: analysis of %s written to %s\n", opt.input.string().c_str(),
-                               opt.dump_dir.string().c_str());
+  if (!opt.quiet)
+    std::fprintf(stderr, "retarget: analysis of %s written to %s\n", opt.input.string().c_str(),
+                 opt.dump_dir.string().c_str());
 }
 
 }  // namespace retarget::cli

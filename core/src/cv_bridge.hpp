@@ -24,7 +24,9 @@ inline cv::Mat as_mat(const Image& img) {
 
 // Copies a cv::Mat of depth 8U, 16U or 32F and 1..4 channels into a new Image.
 inline Image to_image(const cv::Mat& m) {
-  const SampleType t = m.depth() == CV_8U ? SampleType::u8 : m.depth() == CV_16U ? SampleType::u16 : SampleType::f32;
+  const SampleType t = m.depth() == CV_8U    ? SampleType::u8
+                       : m.depth() == CV_16U ? SampleType::u16
+                                             : SampleType::f32;
   Image img(m.cols, m.rows, m.channels(), t);
   cv::Mat dst = as_mat(img);
   if (m.depth() == CV_8U || m.depth() == CV_16U || m.depth() == CV_32F)

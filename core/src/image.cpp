@@ -12,10 +12,11 @@ namespace retarget {
 Image::Image(int width, int height, int channels, SampleType type)
     : width_(width), height_(height), channels_(channels), type_(type) {
   if (width <= 0 || height <= 0)
-    throw Error(ErrorKind::usage, "image size " + std::to_string(width) + "x" + std::to_string(height) +
-                                      " must be positive");
+    throw Error(ErrorKind::usage,
+                "image size " + std::to_string(width) + "x" + std::to_string(height) + " must be positive");
   if (channels < 1 || channels > 4)
-    throw Error(ErrorKind::usage, "image channel count " + std::to_string(channels) + " is out of range 1..4");
+    throw Error(ErrorKind::usage,
+                "image channel count " + std::to_string(channels) + " is out of range 1..4");
   data_.resize(stride() * static_cast<std::size_t>(height));
 }
 
@@ -57,7 +58,8 @@ Image convert(const Image& src, SampleType to) {
         reinterpret_cast<std::uint8_t*>(dst.data())[i] = static_cast<std::uint8_t>(std::lround(c * 255.0f));
         break;
       case SampleType::u16:
-        reinterpret_cast<std::uint16_t*>(dst.data())[i] = static_cast<std::uint16_t>(std::lround(c * 65535.0f));
+        reinterpret_cast<std::uint16_t*>(dst.data())[i] =
+            static_cast<std::uint16_t>(std::lround(c * 65535.0f));
         break;
       case SampleType::f32: reinterpret_cast<float*>(dst.data())[i] = v; break;
     }

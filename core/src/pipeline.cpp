@@ -12,18 +12,21 @@
 namespace retarget {
 namespace {
 
-constexpr std::array<const char*, kStageCount> kStageNames = {"texture", "tmask", "significance", "smoothing",
-                                                              "plan",    "replay", "synthesis",   "merge"};
+constexpr std::array<const char*, kStageCount> kStageNames = {
+    "texture", "tmask", "significance", "smoothing", "plan", "replay", "synthesis", "merge"};
 
 bool same_image(const Image& a, const Image& b) {
   return a.width() == b.width() && a.height() == b.height() && a.channels() == b.channels() &&
          a.type() == b.type() && std::memcmp(a.data(), b.data(), a.size_bytes()) == 0;
 }
 
-bool is_t_tool(const Stroke& s) { return s.tool == StrokeTool::tmask_add || s.tool == StrokeTool::tmask_remove; }
+bool is_t_tool(const Stroke& s) {
+  return s.tool == StrokeTool::tmask_add || s.tool == StrokeTool::tmask_remove;
+}
 
 bool same_stroke(const Stroke& a, const Stroke& b) {
-  if (a.tool != b.tool || a.radius != b.radius || a.hardness != b.hardness || a.points.size() != b.points.size())
+  if (a.tool != b.tool || a.radius != b.radius || a.hardness != b.hardness ||
+      a.points.size() != b.points.size())
     return false;
   for (std::size_t i = 0; i < a.points.size(); ++i)
     if (a.points[i].x != b.points[i].x || a.points[i].y != b.points[i].y) return false;
@@ -76,7 +79,9 @@ Image resized(const Image& src, int w, int h, int interpolation) {
   return detail::to_image(out);
 }
 
-std::shared_ptr<const Image> share(Image img) { return std::make_shared<const Image>(std::move(img)); }
+std::shared_ptr<const Image> share(Image img) {
+  return std::make_shared<const Image>(std::move(img));
+}
 
 // The synthesis works in RGB f32; bring its output back to the photo's channels and sample type,
 // carrying the replayed alpha over.
@@ -104,7 +109,9 @@ Image to_photo_layout(const Image& rgb, const Image& initial) {
 
 }  // namespace
 
-const char* to_string(Stage s) { return kStageNames[static_cast<int>(s)]; }
+const char* to_string(Stage s) {
+  return kStageNames[static_cast<int>(s)];
+}
 
 const char* to_string(ResizeMethod m) {
   switch (m) {
@@ -130,7 +137,8 @@ ResizeMethod parse_resize_method(const std::string& name) {
   for (ResizeMethod m : {ResizeMethod::scale, ResizeMethod::crop, ResizeMethod::seam, ResizeMethod::multiop,
                          ResizeMethod::synthesis})
     if (name == to_string(m)) return m;
-  throw Error(ErrorKind::usage, "method \"" + name + "\" is not one of scale, crop, seam, multiop, synthesis");
+  throw Error(ErrorKind::usage,
+              "method \"" + name + "\" is not one of scale, crop, seam, multiop, synthesis");
 }
 
 BackendChoice parse_backend(const std::string& name) {
@@ -148,13 +156,18 @@ BackendFactory cpu_only_backends() {
   };
 }
 
-Pipeline::Pipeline(Photo photo, BackendFactory backends) : photo_(std::move(photo)), backends_(std::move(backends)) {
+Pipeline::Pipeline(Photo photo, BackendFactory backends)
+    : photo_(std::move(photo)), backends_(std::move(backends)) {
   if (photo_.pixels.empty()) throw Error(ErrorKind::usage, "the pipeline needs a photo");
   photo_f32_ = convert(photo_.pixels, SampleType::f32);
 }
 
-int Pipeline::target_width() const { return target_width_ > 0 ? target_width_ : photo_.pixels.width(); }
-int Pipeline::target_height() const { return target_height_ > 0 ? target_height_ : photo_.pixels.height(); }
+int Pipeline::target_width() const {
+  return target_width_ > 0 ? target_width_ : photo_.pixels.width();
+}
+int Pipeline::target_height() const {
+  return target_height_ > 0 ? target_height_ : photo_.pixels.height();
+}
 
 void Pipeline::invalidate_from(Stage s) {
   // Stages run in enum order and each depends on the ones before it, except smoothing, which
@@ -189,7 +202,8 @@ void Pipeline::set_options(const PipelineOptions& options) {
 }
 
 void Pipeline::set_edits(PipelineEdits edits) {
-  const bool t_changed = !same_image(edits.tmask, edits_.tmask) || !same_image(edits.tmask_add, edits_.tmask_add) ||
+  const bool t_changed = !same_image(edits.tmask, edits_.tmask) ||
+                         !same_image(edits.tmask_add, edits_.tmask_add) ||
                          !same_image(edits.tmask_remove, edits_.tmask_remove) ||
                          !same_strokes(edits.strokes, edits_.strokes, true);
   const bool s_changed = !same_image(edits.protect, edits_.protect) ||
@@ -214,7 +228,8 @@ bool Pipeline::needs(Stage s) const {
     case Stage::texture:
     case Stage::tmask:
       // The T-mask feeds the saliency and the synthesis; scaling needs neither.
-      return method_ != ResizeMethod::scale && (edits_.significance.empty() || method_ == ResizeMethod::synthesis);
+      return method_ != ResizeMethod::scale &&
+             (edits_.significance.empty() || method_ == ResizeMethod::synthesis);
     case Stage::significance: return method_ != ResizeMethod::scale;
     case Stage::smoothing: return method_ == ResizeMethod::multiop || method_ == ResizeMethod::synthesis;
     case Stage::plan:
@@ -225,7 +240,9 @@ bool Pipeline::needs(Stage s) const {
   return true;
 }
 
-void Pipeline::run(const JobControl& job, const PreviewSink& preview) { run_until(Stage::merge, job, preview); }
+void Pipeline::run(const JobControl& job, const PreviewSink& preview) {
+  run_until(Stage::merge, job, preview);
+}
 
 void Pipeline::run_until(Stage last, const JobControl& job, const PreviewSink& preview) {
   for (int i = 0; i <= static_cast<int>(last); ++i) {
@@ -234,7 +251,8 @@ void Pipeline::run_until(Stage last, const JobControl& job, const PreviewSink& p
     job.check_cancel();
     const auto start = std::chrono::steady_clock::now();
     run_stage(s, job, preview);
-    stats_[i].last_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    stats_[i].last_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     stats_[i].runs += 1;
     stats_[i].valid = true;
   }
@@ -290,7 +308,8 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
         SaliencyResult sal = saliency_significance(small_photo, small_tmask, options_.saliency, job);
         results_.texture_saliency = share(sal.texture);
         results_.global_saliency = share(sal.global);
-        results_.global_method = sal.method == GlobalMethod::manifold_ranking ? "manifold_ranking" : "hierarchical";
+        results_.global_method =
+            sal.method == GlobalMethod::manifold_ranking ? "manifold_ranking" : "hierarchical";
         significance = resized(sal.significance, px.width(), px.height(), cv::INTER_LINEAR);
         for (int y = 0; y < significance.height(); ++y)
           for (int x = 0; x < significance.width(); ++x) {
@@ -410,7 +429,8 @@ bool PipelineWorker::busy() const {
 
 std::vector<PipelineEvent> PipelineWorker::drain() {
   std::lock_guard lock(mutex_);
-  std::vector<PipelineEvent> out(std::make_move_iterator(events_.begin()), std::make_move_iterator(events_.end()));
+  std::vector<PipelineEvent> out(std::make_move_iterator(events_.begin()),
+                                 std::make_move_iterator(events_.end()));
   events_.clear();
   return out;
 }
@@ -470,7 +490,8 @@ void PipelineWorker::loop(std::stop_token stop) {
       done.kind = PipelineEvent::Kind::finished;
       done.results = pipeline_->results();
     } catch (const Error& e) {
-      done.kind = e.kind() == ErrorKind::cancelled ? PipelineEvent::Kind::cancelled : PipelineEvent::Kind::failed;
+      done.kind =
+          e.kind() == ErrorKind::cancelled ? PipelineEvent::Kind::cancelled : PipelineEvent::Kind::failed;
       done.error = e.what();
     } catch (const std::exception& e) {
       done.kind = PipelineEvent::Kind::failed;

@@ -73,7 +73,8 @@ Image draw_plan(const OpPlan& plan, const Image& source) {
       // Darken every source pixel still visible before the crop that falls outside its window.
       for (int y = 0; y < coords.height(); ++y)
         for (int x = 0; x < coords.width(); ++x) {
-          if (x >= crop->x && x < crop->x + crop->width && y >= crop->y && y < crop->y + crop->height) continue;
+          if (x >= crop->x && x < crop->x + crop->width && y >= crop->y && y < crop->y + crop->height)
+            continue;
           int sx, sy;
           source_of(coords, x, y, sx, sy);
           std::uint8_t* p = rgb.row<std::uint8_t>(sy) + 3 * sx;

@@ -127,7 +127,8 @@ void intensity_row(const Image& image, int y, Cell* out) {
     const float v = c >= 3 ? 0.299f * static_cast<float>(p[0]) + 0.587f * static_cast<float>(p[1]) +
                                  0.114f * static_cast<float>(p[2])
                            : static_cast<float>(p[0]);
-    out[x].lum = std::fmin(std::fmax(v * unit, 0.0f), 1.0f);  // fmin/fmax also turn NaN into a bound
+    const float i = v * unit;
+    out[x].lum = i > 0.0f ? (i < 1.0f ? i : 1.0f) : 0.0f;  // written so that NaN becomes 0
   }
 }
 

@@ -25,10 +25,13 @@ const char* tool_name(StrokeTool t) {
   return "tmask_add";
 }
 
-[[noreturn]] void bad(const std::string& what) { throw Error(ErrorKind::bad_input, "session: " + what); }
+[[noreturn]] void bad(const std::string& what) {
+  throw Error(ErrorKind::bad_input, "session: " + what);
+}
 
 StrokeTool parse_tool(const std::string& s, std::size_t i) {
-  for (StrokeTool t : {StrokeTool::tmask_add, StrokeTool::tmask_remove, StrokeTool::protect, StrokeTool::discard})
+  for (StrokeTool t :
+       {StrokeTool::tmask_add, StrokeTool::tmask_remove, StrokeTool::protect, StrokeTool::discard})
     if (s == tool_name(t)) return t;
   bad("stroke " + std::to_string(i) + " has unknown tool \"" + s + "\"");
 }
@@ -54,7 +57,8 @@ std::string session_to_json(const Session& s) {
   for (const Stroke& st : s.strokes) {
     nlohmann::json pts = nlohmann::json::array();
     for (const StrokePoint& p : st.points) pts.push_back({p.x, p.y});
-    strokes.push_back({{"tool", tool_name(st.tool)}, {"radius", st.radius}, {"hardness", st.hardness}, {"points", pts}});
+    strokes.push_back(
+        {{"tool", tool_name(st.tool)}, {"radius", st.radius}, {"hardness", st.hardness}, {"points", pts}});
   }
   const nlohmann::json j = {{"version", kSessionVersion},
                             {"photo", s.photo.string()},
@@ -89,7 +93,8 @@ Session session_from_json(std::string_view text) {
       s.method != "synthesis")
     bad("unknown method \"" + s.method + "\"");
   s.backend = get<std::string>(j, "backend", "the file");
-  if (s.backend != "auto" && s.backend != "cpu" && s.backend != "cuda") bad("unknown backend \"" + s.backend + "\"");
+  if (s.backend != "auto" && s.backend != "cpu" && s.backend != "cuda")
+    bad("unknown backend \"" + s.backend + "\"");
   s.seed = get<std::uint64_t>(j, "seed", "the file");
   const auto strokes = get<nlohmann::json>(j, "strokes", "the file");
   if (!strokes.is_array()) bad("\"strokes\" is not an array");
@@ -142,7 +147,8 @@ Session load_session(const std::filesystem::path& path) {
   } catch (const Error& e) {
     throw Error(ErrorKind::bad_input, path.string() + ": " + e.what());
   }
-  if (s.photo.is_relative()) s.photo = (std::filesystem::absolute(path).parent_path() / s.photo).lexically_normal();
+  if (s.photo.is_relative())
+    s.photo = (std::filesystem::absolute(path).parent_path() / s.photo).lexically_normal();
   return s;
 }
 

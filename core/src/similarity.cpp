@@ -22,7 +22,9 @@ namespace {
 struct Plane {
   int width = 0, height = 0, channels = 0;
   std::vector<float> data;
-  const float* at(int x, int y) const { return data.data() + (static_cast<std::size_t>(y) * width + x) * channels; }
+  const float* at(int x, int y) const {
+    return data.data() + (static_cast<std::size_t>(y) * width + x) * channels;
+  }
 };
 
 Plane to_plane(const Image& img, double scale) {
@@ -134,18 +136,20 @@ double mean_nn_distance(const Plane& A, const Plane& B, const SimilarityOptions&
 Similarity bidirectional_similarity(const Image& source, const Image& output, const SimilarityOptions& o) {
   if (o.patch_size < 1 || o.patch_size % 2 == 0)
     throw Error(ErrorKind::usage, "patch size " + std::to_string(o.patch_size) + " must be odd and positive");
-  if (source.empty() || output.empty()) throw Error(ErrorKind::usage, "bidirectional similarity of an empty image");
+  if (source.empty() || output.empty())
+    throw Error(ErrorKind::usage, "bidirectional similarity of an empty image");
   const bool grey_s = source.channels() <= 2, grey_o = output.channels() <= 2;
   if (grey_s != grey_o)
     throw Error(ErrorKind::usage, "bidirectional similarity needs both images grey or both colour");
-  const double scale = std::min(1.0, static_cast<double>(o.max_side) / std::max(source.width(), source.height()));
+  const double scale =
+      std::min(1.0, static_cast<double>(o.max_side) / std::max(source.width(), source.height()));
   const Plane S = to_plane(source, scale);
   const Plane T = to_plane(output, scale);
   for (const Plane* p : {&S, &T})
     if (p->width < o.patch_size || p->height < o.patch_size)
       throw Error(ErrorKind::usage, "image of " + std::to_string(p->width) + "x" + std::to_string(p->height) +
-                                        " px (after scaling) is smaller than a " + std::to_string(o.patch_size) +
-                                        " px patch");
+                                        " px (after scaling) is smaller than a " +
+                                        std::to_string(o.patch_size) + " px patch");
   Similarity sim;
   sim.coherence = mean_nn_distance(T, S, o, o.seed);
   sim.completeness = mean_nn_distance(S, T, o, o.seed + 1);

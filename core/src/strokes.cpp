@@ -36,7 +36,8 @@ Box bounding_box(const Stroke& s, float scale, int width, int height) {
   const float r = s.radius;
   auto clampi = [](float v, int hi) { return static_cast<int>(std::clamp(v, 0.0f, static_cast<float>(hi))); };
   return {clampi(std::floor((lo_x - r) * scale), width), clampi(std::floor((lo_y - r) * scale), height),
-          clampi(std::ceil((hi_x + r) * scale) + 1, width), clampi(std::ceil((hi_y + r) * scale) + 1, height)};
+          clampi(std::ceil((hi_x + r) * scale) + 1, width),
+          clampi(std::ceil((hi_y + r) * scale) + 1, height)};
 }
 
 void check_map(const Image* map, SampleType type, const char* what) {

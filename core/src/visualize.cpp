@@ -13,7 +13,8 @@
 namespace retarget {
 
 Image normalized_for_display(const Image& map, bool log_scale) {
-  if (map.empty() || map.channels() != 1) throw Error(ErrorKind::usage, "normalized_for_display needs a 1-channel map");
+  if (map.empty() || map.channels() != 1)
+    throw Error(ErrorKind::usage, "normalized_for_display needs a 1-channel map");
   Image f = convert(map, SampleType::f32);
   const std::size_t n = static_cast<std::size_t>(f.width()) * f.height();
   float* v = reinterpret_cast<float*>(f.data());
@@ -35,7 +36,9 @@ Image normalized_for_display(const Image& map, bool log_scale) {
 Image resize_image(const Image& image, int width, int height, Resample mode) {
   if (image.width() == width && image.height() == height) return image;
   const bool shrinking = width <= image.width() && height <= image.height();
-  const int interpolation = mode == Resample::nearest ? cv::INTER_NEAREST : shrinking ? cv::INTER_AREA : cv::INTER_LINEAR;
+  const int interpolation = mode == Resample::nearest ? cv::INTER_NEAREST
+                            : shrinking               ? cv::INTER_AREA
+                                                      : cv::INTER_LINEAR;
   cv::Mat out;
   cv::resize(detail::as_mat(image), out, cv::Size(width, height), 0, 0, interpolation);
   return detail::to_image(out);

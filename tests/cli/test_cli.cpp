@@ -26,9 +26,8 @@ const fs::path kSamples = RETARGET_SAMPLES_DIR;
 class CliTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("retarget_cli_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("retarget_cli_" + std::to_string(getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -50,7 +49,9 @@ std::string read_file(const fs::path& p) {
 
 // The sRGB profile embedded in the chelsea_cat.png sample: a real ICC profile that every codec
 // (libpng validates iCCP chunks) accepts.
-std::vector<std::uint8_t> real_icc() { return retarget::load_photo(kSamples / "chelsea_cat.png").icc; }
+std::vector<std::uint8_t> real_icc() {
+  return retarget::load_photo(kSamples / "chelsea_cat.png").icc;
+}
 
 // An EXIF block with Make, Model and the given orientation, made with libexif.
 std::vector<std::uint8_t> exif_block(const char* make, const char* model) {
@@ -109,8 +110,8 @@ TEST_F(CliTest, HalvesTheWidthOfTheJpegSample) {
 TEST_F(CliTest, EveryMethodHitsTheExactSizeOnBothAxes) {
   for (const char* method : {"scale", "crop", "seam", "multiop"}) {
     const auto out = path(std::string(method) + ".png");
-    const auto r = run({(kSamples / "chelsea_cat.png").string(), "-o", out.string(), "--width", "70%", "--height",
-                        "180", "--method", method, "-q"});
+    const auto r = run({(kSamples / "chelsea_cat.png").string(), "-o", out.string(), "--width", "70%",
+                        "--height", "180", "--method", method, "-q"});
     ASSERT_EQ(r.exit_code, 0) << method << ": " << r.err;
     const retarget::Photo p = retarget::load_photo(out);
     EXPECT_EQ(p.pixels.width(), 350) << method;
@@ -119,8 +120,8 @@ TEST_F(CliTest, EveryMethodHitsTheExactSizeOnBothAxes) {
 }
 
 TEST_F(CliTest, EnlargesBeyondTwiceInSteps) {
-  const auto r = run({(kSamples / "dandelions.jpg").string(), "-o", path("wide.png").string(), "--width", "250%",
-                      "--method", "seam", "-q"});
+  const auto r = run({(kSamples / "dandelions.jpg").string(), "-o", path("wide.png").string(), "--width",
+                      "250%", "--method", "seam", "-q"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const retarget::Photo p = retarget::load_photo(path("wide.png"));
   EXPECT_EQ(p.pixels.width(), 1250);
@@ -148,8 +149,9 @@ TEST_F(CliTest, WritesPlanReportAndDumps) {
   for (const char* s : {"load", "significance", "plan", "replay", "save"})
     EXPECT_NE(std::find(stages.begin(), stages.end(), s), stages.end()) << s;
   // Analysis maps at the photo's size, retargeting maps at the target's.
-  for (const char* f : {"reliability.png", "tmask_raw.png", "superpixels.png", "tmask.png", "texture_saliency.png",
-                        "saliency.png", "significance.png", "seams.png", "smoothed.png"})
+  for (const char* f :
+       {"reliability.png", "tmask_raw.png", "superpixels.png", "tmask.png", "texture_saliency.png",
+        "saliency.png", "significance.png", "seams.png", "smoothed.png"})
     EXPECT_EQ(retarget::load_photo(path("dump") / f).pixels.width(), 500) << f;
   for (const char* f : {"multiop.png", "tmask_out.png", "level3.png", "before_merge.png", "result.png"})
     EXPECT_EQ(retarget::load_photo(path("dump") / f).pixels.width(), 300) << f;
@@ -228,7 +230,7 @@ TEST_F(CliTest, BadInputExitsWith3AndLeavesNoFile) {
       {path("text.jpg").string(), "-o", out, "--width", "50%"},
       {path("empty.png").string(), "-o", out, "--width", "50%"},
       {path("cut.jpg").string(), "-o", out, "--width", "50%"},
-      {in, "-o", out, "--width", "0"},       // impossible size
+      {in, "-o", out, "--width", "0"},      // impossible size
       {in, "-o", out, "--width", "5000%"},  // beyond 4x
       {in, "-o", out, "--height", "0%"},
       {in, "-o", out, "--width", "120%", "--method", "crop"},  // crop cannot enlarge
@@ -244,8 +246,8 @@ TEST_F(CliTest, BadInputExitsWith3AndLeavesNoFile) {
 }
 
 TEST_F(CliTest, UnwritableOutputExitsWith4AndLeavesNothing) {
-  const auto r = run({(kSamples / "coffee.jpg").string(), "-o", path("no/such/dir/out.jpg").string(), "--width",
-                      "50%", "--method", "seam", "-q"});
+  const auto r = run({(kSamples / "coffee.jpg").string(), "-o", path("no/such/dir/out.jpg").string(),
+                      "--width", "50%", "--method", "seam", "-q"});
   EXPECT_EQ(r.exit_code, 4) << r.err;
   EXPECT_EQ(cli_test::line_count(r.err), 1) << r.err;
   EXPECT_FALSE(fs::exists(path("no")));
@@ -261,8 +263,8 @@ TEST_F(CliTest, HelpAndVersion) {
 TEST_F(CliTest, SigintStopsWithinASecondAndWritesNothing) {
   // A large enlargement by seam insertion runs for several seconds: interrupt it early.
   const auto big = path("big.png");
-  auto r = run({(kSamples / "dandelions.jpg").string(), "-o", big.string(), "--width", "400%", "--height", "400%",
-                "--method", "scale", "-q"});
+  auto r = run({(kSamples / "dandelions.jpg").string(), "-o", big.string(), "--width", "400%", "--height",
+                "400%", "--method", "scale", "-q"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto out = path("out.jpg");
   r = run({big.string(), "-o", out.string(), "--width", "40%", "--method", "seam", "-q"}, 700);

@@ -24,7 +24,9 @@ retarget::Photo small_sample() {
   return p;
 }
 
-int runs(const Pipeline& p, Stage s) { return p.stats(s).runs; }
+int runs(const Pipeline& p, Stage s) {
+  return p.stats(s).runs;
+}
 
 }  // namespace
 
@@ -33,8 +35,8 @@ TEST(Pipeline, RecomputesOnlyInvalidatedStages) {
   p.set_method(ResizeMethod::synthesis);
   p.set_target(110, 90);
   p.run({});
-  for (Stage s : {Stage::texture, Stage::tmask, Stage::significance, Stage::smoothing, Stage::plan, Stage::replay,
-                  Stage::synthesis, Stage::merge})
+  for (Stage s : {Stage::texture, Stage::tmask, Stage::significance, Stage::smoothing, Stage::plan,
+                  Stage::replay, Stage::synthesis, Stage::merge})
     EXPECT_EQ(runs(p, s), 1) << retarget::to_string(s);
   ASSERT_TRUE(p.results().result);
   EXPECT_EQ(p.results().result->width(), 110);

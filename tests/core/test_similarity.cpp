@@ -50,7 +50,7 @@ TEST(Similarity, CropIsCoherentButIncomplete) {
   const Image a = test_image(160, 80, 2);
   const Image half = crop(a, 0, 80);
   const auto s = retarget::bidirectional_similarity(a, half);
-  EXPECT_LT(s.coherence, 1e-4);                   // every patch of the crop exists in the source
+  EXPECT_LT(s.coherence, 1e-4);                        // every patch of the crop exists in the source
   EXPECT_GT(s.completeness, 20 * s.coherence + 1e-3);  // the other half's patches are gone
 }
 

@@ -34,7 +34,7 @@ Image filled(int w, int h, float v) {
 TEST(Strokes, CoverageFollowsHardnessProfile) {
   const Stroke s = line(StrokeTool::protect, 10, 10, 10, 10, 10.0f, 0.5f);
   EXPECT_FLOAT_EQ(retarget::stroke_coverage(s, 10, 10, 1.0f), 1.0f);
-  EXPECT_FLOAT_EQ(retarget::stroke_coverage(s, 14, 10, 1.0f), 1.0f);   // inside the hard core (5 px)
+  EXPECT_FLOAT_EQ(retarget::stroke_coverage(s, 14, 10, 1.0f), 1.0f);       // inside the hard core (5 px)
   EXPECT_NEAR(retarget::stroke_coverage(s, 17.5f, 10, 1.0f), 0.5f, 1e-5);  // half way through the falloff
   EXPECT_FLOAT_EQ(retarget::stroke_coverage(s, 21, 10, 1.0f), 0.0f);
 }

@@ -18,9 +18,9 @@ namespace retarget {
 enum class FileFormat { jpeg, png, tiff, webp };
 
 struct Photo {
-  Image pixels;                     // u8 or u16; 1 (grey), 2 (grey+alpha), 3 (RGB) or 4 (RGBA) channels
-  std::vector<std::uint8_t> icc;    // embedded ICC profile, empty when none (then sRGB is assumed)
-  std::vector<std::uint8_t> exif;   // raw EXIF block ("Exif\0\0" + TIFF header...), empty when none
+  Image pixels;                         // u8 or u16; 1 (grey), 2 (grey+alpha), 3 (RGB) or 4 (RGBA) channels
+  std::vector<std::uint8_t> icc;        // embedded ICC profile, empty when none (then sRGB is assumed)
+  std::vector<std::uint8_t> exif;       // raw EXIF block ("Exif\0\0" + TIFF header...), empty when none
   FileFormat format = FileFormat::png;  // the format it was read from
 };
 

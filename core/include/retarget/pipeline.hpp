@@ -99,9 +99,9 @@ struct PipelineResults {
   ImagePtr initial, tmask_out, backward_map, before_merge, result;
   std::vector<ImagePtr> levels;  // the last iteration of each synthesis level, coarsest first
   std::shared_ptr<const SynthesisResult> synthesis;  // levels' reports (output moved out)
-  std::string global_method;  // "manifold_ranking" or "hierarchical"
-  std::string backend;        // the synthesis backend that ran, e.g. "cpu"
-  std::string note;           // a line for the user, e.g. a backend fallback
+  std::string global_method;                         // "manifold_ranking" or "hierarchical"
+  std::string backend;                               // the synthesis backend that ran, e.g. "cpu"
+  std::string note;                                  // a line for the user, e.g. a backend fallback
   TextureTimings texture_ms;
 };
 
@@ -122,8 +122,8 @@ class Pipeline {
   void set_method(ResizeMethod method);
   void set_backend(BackendChoice backend);
   void set_options(const PipelineOptions& options);  // invalidates everything
-  void set_edits(PipelineEdits edits);                // invalidates tmask or significance and after
-  void set_strokes(std::vector<Stroke> strokes);      // the same for strokes only
+  void set_edits(PipelineEdits edits);               // invalidates tmask or significance and after
+  void set_strokes(std::vector<Stroke> strokes);     // the same for strokes only
 
   int target_width() const;
   int target_height() const;
@@ -180,7 +180,7 @@ struct PipelineEvent {
   Preview preview;
   PipelineResults results;  // finished: a snapshot
   std::array<StageStats, kStageCount> stats{};
-  std::string error;        // failed: the one-line message
+  std::string error;  // failed: the one-line message
 };
 
 // Owns a Pipeline and one worker thread. submit() cancels the running job (it stops within

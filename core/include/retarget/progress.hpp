@@ -11,10 +11,10 @@
 namespace retarget {
 
 struct Progress {
-  std::string stage;    // "load", "significance", "plan", "replay", "save", ...
-  int level = 0;        // pyramid level (synthesis), 0 when not applicable
-  int iteration = 0;    // iteration within the stage
-  double energy = 0.0;  // the stage's objective when it has one
+  std::string stage;      // "load", "significance", "plan", "replay", "save", ...
+  int level = 0;          // pyramid level (synthesis), 0 when not applicable
+  int iteration = 0;      // iteration within the stage
+  double energy = 0.0;    // the stage's objective when it has one
   double fraction = 0.0;  // 0..1 within the stage
 };
 

@@ -17,9 +17,9 @@
 namespace retarget {
 
 struct Session {
-  std::filesystem::path photo;   // as given by the user; resolved relative to the session file on load
-  std::vector<Stroke> strokes;   // in order; one stroke = one undo step
-  int target_width = 0;          // pixels; 0 = unchanged
+  std::filesystem::path photo;  // as given by the user; resolved relative to the session file on load
+  std::vector<Stroke> strokes;  // in order; one stroke = one undo step
+  int target_width = 0;         // pixels; 0 = unchanged
   int target_height = 0;
   std::string method = "synthesis";  // scale, crop, seam, multiop, synthesis
   std::string backend = "auto";      // auto, cpu, cuda

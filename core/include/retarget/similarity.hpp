@@ -13,10 +13,10 @@
 namespace retarget {
 
 struct SimilarityOptions {
-  int patch_size = 7;        // square patches, odd
-  int max_side = 256;        // both images are scaled by the factor that brings the source's long side here
-  int iterations = 6;        // PatchMatch iterations (propagation + random search)
-  std::uint64_t seed = 1;    // PatchMatch initialization; results are deterministic for a seed
+  int patch_size = 7;      // square patches, odd
+  int max_side = 256;      // both images are scaled by the factor that brings the source's long side here
+  int iterations = 6;      // PatchMatch iterations (propagation + random search)
+  std::uint64_t seed = 1;  // PatchMatch initialization; results are deterministic for a seed
 };
 
 struct Similarity {
@@ -30,6 +30,7 @@ struct Similarity {
 // et al. 2009), which approximates the exact minimum from above. Grey images are compared as grey.
 // Throws Error(usage) if either image is smaller than a patch after scaling, or the channel counts
 // differ.
-Similarity bidirectional_similarity(const Image& source, const Image& output, const SimilarityOptions& options = {});
+Similarity bidirectional_similarity(const Image& source, const Image& output,
+                                    const SimilarityOptions& options = {});
 
 }  // namespace retarget

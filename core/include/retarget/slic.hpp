@@ -7,13 +7,13 @@
 namespace retarget {
 
 struct SlicOptions {
-  int superpixels = 500;     // M, the wanted number of super-pixels (about M are returned)
-  float compactness = 10.0f; // m: weight of spatial against CIELAB colour distance
-  int iterations = 10;       // k-means iterations
+  int superpixels = 500;      // M, the wanted number of super-pixels (about M are returned)
+  float compactness = 10.0f;  // m: weight of spatial against CIELAB colour distance
+  int iterations = 10;        // k-means iterations
 };
 
 struct Superpixels {
-  Image labels;   // 1-channel u16 of the image's size; labels are 0..count-1, each one connected
+  Image labels;  // 1-channel u16 of the image's size; labels are 0..count-1, each one connected
   int count = 0;
 };
 
