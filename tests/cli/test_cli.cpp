@@ -267,9 +267,16 @@ TEST_F(CliTest, SigintStopsWithinASecondAndWritesNothing) {
                 "400%", "--method", "scale", "-q"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto out = path("out.jpg");
-  r = run({big.string(), "-o", out.string(), "--width", "40%", "--method", "seam", "-q"}, 700);
+  // A given significance map skips the analysis, so the signal lands in the seam search.
+  const retarget::Photo bigp = retarget::load_photo(big);
+  retarget::Image flat(bigp.pixels.width(), bigp.pixels.height(), 1, retarget::SampleType::u8);
+  std::fill_n(reinterpret_cast<unsigned char*>(flat.data()), flat.size_bytes(), 128);
+  retarget::save_png(path("sig.png"), flat);
+  r = run({big.string(), "-o", out.string(), "--width", "40%", "--method", "seam", "--significance",
+           path("sig.png").string(), "-q"},
+          700);
   EXPECT_EQ(r.exit_code, 130) << r.err;
   EXPECT_LT(r.seconds, 0.7 + 1.0);
   EXPECT_FALSE(fs::exists(out));
-  for (const auto& f : files()) EXPECT_TRUE(f == "big.png") << "left behind: " << f;
+  for (const auto& f : files()) EXPECT_TRUE(f == "big.png" || f == "sig.png") << "left behind: " << f;
 }
