@@ -26,12 +26,22 @@ target_compile_options(retarget_cli_tests PRIVATE ${RETARGET_WARNINGS})
 add_dependencies(retarget_cli_tests retarget)
 gtest_discover_tests(retarget_cli_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
 
+# CUDA backend: device probe, CPU-vs-CUDA parity, factory and fallback. Every GPU test skips
+# (GTEST_SKIP) where no device or driver is usable.
 if(RETARGET_CUDA_ENABLED)
-  add_executable(retarget_cuda_tests ${CMAKE_CURRENT_SOURCE_DIR}/cuda/test_device.cpp)
-  target_link_libraries(retarget_cuda_tests PRIVATE retarget_cuda GTest::gtest_main)
+  file(GLOB RETARGET_CUDA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cuda/*.cpp)
+  add_executable(retarget_cuda_tests ${RETARGET_CUDA_TEST_SOURCES})
+  target_link_libraries(retarget_cuda_tests PRIVATE retarget_cuda retarget_core GTest::gtest_main)
+  target_compile_definitions(retarget_cuda_tests PRIVATE ${RETARGET_TEST_DEFINITIONS} RETARGET_CUDA_FULL_BUILD=1)
+  target_compile_options(retarget_cuda_tests PRIVATE ${RETARGET_WARNINGS})
   gtest_discover_tests(retarget_cuda_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
 endif()
 
 if(RETARGET_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+
+# The editor's tests (unit tests without a display, and an end-to-end run under Xvfb).
+if(RETARGET_GUI_ENABLED)
+  add_subdirectory(gui)
 endif()

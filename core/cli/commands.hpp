@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "retarget/pipeline.hpp"
 #include "retarget/progress.hpp"
@@ -40,6 +41,7 @@ struct RetargetOptions {
   std::optional<SizeArg> width, height;
   std::string method = "synthesis";
   std::string backend = "auto";
+  std::uint64_t seed = 1;  // the synthesis seed
   std::filesystem::path plan_out;
   int jpeg_quality = 95;
 };
@@ -49,5 +51,26 @@ void run_retarget(const RetargetOptions& options, const BackendFactory& backends
 
 // `retarget analyze IN --dump-dir DIR`: T-region detection and significance only, every map dumped.
 void run_analyze(const InputOptions& options, const JobControl& job);
+
+// Refuses a target the CLI cannot make from a src_w x src_h photo (outside 1..4x the source, or a
+// crop that would enlarge) with Error(bad_input): for the CLI an impossible size is the input's fault.
+void check_target_size(ResizeMethod method, int src_w, int src_h, int dst_w, int dst_h);
+
+struct EvalOptions {
+  std::vector<std::filesystem::path> photos;  // files and/or directories (their photos, not recursive)
+  std::string methods = "scale,crop,seam,multiop,synthesis";
+  std::string width, height;  // as the main command's --width/--height; at least one
+  std::filesystem::path out_dir;
+  int max_side = 0;  // > 0: photos with a longer side are downscaled to it first
+  bool quiet = false;
+  bool overwrite = false;
+  double max_megapixels = 200.0;
+};
+
+// `retarget eval PHOTOS... --out-dir DIR`: every method on every photo through the Pipeline, scored
+// by bidirectional similarity; writes DIR/<photo>_<method>.png, DIR/<photo>_sheet.png, results.md
+// and results.csv. Returns the exit status: 0, or 3 when some photos could not be read (each is
+// reported on stderr and skipped). Throws retarget::Error for everything else, leaving nothing behind.
+int run_eval(const EvalOptions& options, const BackendFactory& backends, const JobControl& job);
 
 }  // namespace retarget::cli

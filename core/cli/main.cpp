@@ -15,6 +15,7 @@
 #include "retarget/error.hpp"
 
 #ifdef RETARGET_HAVE_CUDA
+#include "retarget_cuda/backend.hpp"
 #include "retarget_cuda/device.hpp"
 #endif
 
@@ -92,6 +93,23 @@ void add_input_options(CLI::App& app, retarget::cli::InputOptions& in) {
   app.add_flag("--overwrite", in.overwrite, "Replace existing output files (also the input itself)");
 }
 
+CLI::App* add_eval_command(CLI::App& app, retarget::cli::EvalOptions& ev) {
+  CLI::App* eval = app.add_subcommand(
+      "eval", "Run several methods over photos, score them by bidirectional similarity, tabulate");
+  eval->add_option("photos", ev.photos, "Photos and/or directories of photos")->required();
+  eval->add_option("--methods", ev.methods, "Comma-separated methods to compare")->capture_default_str();
+  eval->add_option("--width", ev.width, "Target width: pixels or percent of each photo (50%)");
+  eval->add_option("--height", ev.height, "Target height: pixels or percent of each photo");
+  eval->add_option("--out-dir", ev.out_dir, "Where to write results, contact sheets and tables")->required();
+  eval->add_option("--max-side", ev.max_side, "Downscale photos to this long side first (0 = off)")
+      ->capture_default_str();
+  eval->add_option("--max-megapixels", ev.max_megapixels, "Refuse photos larger than this")
+      ->capture_default_str();
+  eval->add_flag("-q,--quiet", ev.quiet, "No progress output");
+  eval->add_flag("--overwrite", ev.overwrite, "Replace existing output files");
+  return eval;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -102,7 +120,8 @@ int main(int argc, char** argv) {
   CLI::App app{
       "Resize photos to a new aspect ratio by re-synthesizing their textures (content-aware retargeting).\n"
       "  retarget IN -o OUT --width 50%\n"
-      "  retarget analyze IN --dump-dir DIR",
+      "  retarget analyze IN --dump-dir DIR\n"
+      "  retarget eval PHOTOS... --width 50% --out-dir DIR",
       "retarget"};
   app.set_version_flag("--version", version_text);
   app.add_option("input", opt.in.input, "Photo to resize (JPEG, PNG, TIFF or WebP)");
@@ -116,6 +135,9 @@ int main(int argc, char** argv) {
   app.add_option("--backend", opt.backend, "Synthesis backend: auto, cpu or cuda")
       ->capture_default_str()
       ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
+  app.add_option("--seed", opt.seed, "Synthesis seed: the same seed gives the same result")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   app.add_option("--plan-out", opt.plan_out, "Write the operator plan (crop, seams, scaling) as JSON");
   app.add_option("--jpeg-quality", opt.jpeg_quality, "JPEG/WebP quality 1..100 (100 = lossless WebP)")
       ->capture_default_str();
@@ -125,10 +147,12 @@ int main(int argc, char** argv) {
       app.add_subcommand("analyze", "Detect the T-region and the significance map, dump every map");
   analyze->add_option("input", analyze_opt.input, "Photo to analyze")->required();
   add_input_options(*analyze, analyze_opt);
+  retarget::cli::EvalOptions eval_opt;
+  CLI::App* eval = add_eval_command(app, eval_opt);
 
   try {
     app.parse(argc, argv);
-    if (!*analyze) {
+    if (!*analyze && !*eval) {
       if (opt.in.input.empty()) throw CLI::RequiredError("input");
       if (opt.output.empty()) throw CLI::RequiredError("--output");
     }
@@ -149,9 +173,14 @@ int main(int argc, char** argv) {
       retarget::cli::run_analyze(analyze_opt, job);
       return 0;
     }
+    if (*eval) return retarget::cli::run_eval(eval_opt, retarget::cpu_only_backends(), job);
     if (!width.empty()) opt.width = retarget::cli::parse_size(width, "width");
     if (!height.empty()) opt.height = retarget::cli::parse_size(height, "height");
+#ifdef RETARGET_HAVE_CUDA
+    retarget::cli::run_retarget(opt, retarget_cuda::backend_factory(), job);
+#else
     retarget::cli::run_retarget(opt, retarget::cpu_only_backends(), job);
+#endif
     return 0;
   } catch (const retarget::Error& e) {
     if (e.kind() == retarget::ErrorKind::cancelled || signals.interrupted()) {

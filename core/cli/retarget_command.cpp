@@ -1,6 +1,8 @@
 // `retarget IN -o OUT` and `retarget analyze IN`: thin layers over the Pipeline. Every output
 // (photo, plan, report, dumps) is written only after all computation succeeded, each atomically,
 // so an error or Ctrl-C leaves nothing behind.
+#include <sys/resource.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -82,6 +84,13 @@ double round3(double v) {
   return std::round(v * 1000.0) / 1000.0;
 }
 
+// The process's peak resident memory so far (ru_maxrss is in KiB on Linux), in MiB.
+double peak_rss_mib() {
+  rusage usage{};
+  if (getrusage(RUSAGE_SELF, &usage) != 0) return 0.0;
+  return round3(static_cast<double>(usage.ru_maxrss) / 1024.0);
+}
+
 nlohmann::json stage_report(const Pipeline& p) {
   nlohmann::json stages = nlohmann::json::array();
   for (int i = 0; i < kStageCount; ++i) {
@@ -131,7 +140,33 @@ void make_dir(const std::filesystem::path& dir) {
   if (ec) throw Error(ErrorKind::io, dir.string() + ": cannot create directory (" + ec.message() + ")");
 }
 
+// Per synthesis level, what the backend measured (kernel times for CUDA; empty for the CPU).
+nlohmann::json backend_levels_report(const BackendReport& b) {
+  nlohmann::json levels = nlohmann::json::array();
+  for (const BackendLevelReport& l : b.levels)
+    levels.push_back({{"exemplar", {l.exemplar_width, l.exemplar_height}},
+                      {"path", l.path},
+                      {"search_device_ms", round3(l.search_device_ms)},
+                      {"search_ms", round3(l.search_ms)},
+                      {"vote_ms", round3(l.vote_ms)},
+                      {"setup_ms", round3(l.setup_ms)},
+                      {"search_tflops", round3(l.search_tflops)}});
+  return levels;
+}
+
 }  // namespace
+
+void check_target_size(ResizeMethod method, int src_w, int src_h, int dst_w, int dst_h) {
+  // An impossible size is the input's fault for the CLI (exit 3), so ask for it as such.
+  if (dst_w < 1 || dst_h < 1 || dst_w > 4 * src_w || dst_h > 4 * src_h)
+    throw Error(ErrorKind::bad_input, "target size " + std::to_string(dst_w) + "x" + std::to_string(dst_h) +
+                                          " is out of range 1..4x the source (" + std::to_string(src_w) +
+                                          "x" + std::to_string(src_h) + ")");
+  if (method == ResizeMethod::crop && (dst_w > src_w || dst_h > src_h))
+    throw Error(ErrorKind::bad_input, "crop cannot enlarge (" + std::to_string(src_w) + "x" +
+                                          std::to_string(src_h) + " to " + std::to_string(dst_w) + "x" +
+                                          std::to_string(dst_h) + ")");
+}
 
 void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, const JobControl& outer) {
   ProgressBar bar(opt.in.quiet);
@@ -165,15 +200,8 @@ void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, co
   pipeline.set_edits(std::move(edits));
   pipeline.set_method(method);
   pipeline.set_backend(backend);
-  // An impossible size is the input's fault for the CLI (exit 3), so ask for it as such.
-  if (dst_w < 1 || dst_h < 1 || dst_w > 4 * src_w || dst_h > 4 * src_h)
-    throw Error(ErrorKind::bad_input, "target size " + std::to_string(dst_w) + "x" + std::to_string(dst_h) +
-                                          " is out of range 1..4x the source (" + std::to_string(src_w) +
-                                          "x" + std::to_string(src_h) + ")");
-  if (method == ResizeMethod::crop && (dst_w > src_w || dst_h > src_h))
-    throw Error(ErrorKind::bad_input, "crop cannot enlarge (" + std::to_string(src_w) + "x" +
-                                          std::to_string(src_h) + " to " + std::to_string(dst_w) + "x" +
-                                          std::to_string(dst_h) + ")");
+  pipeline.set_seed(opt.seed);
+  check_target_size(method, src_w, src_h, dst_w, dst_h);
   pipeline.set_target(dst_w, dst_h);
   pipeline.run(job, {});
   const PipelineResults& r = pipeline.results();
@@ -236,6 +264,7 @@ void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, co
                             {"energies", l.energy},
                             {"max_reuse", l.max_reuse},
                             {"omega", l.omega},
+                            {"iteration_ms", l.iteration_ms},
                             {"ms", round3(l.ms)}});
       nlohmann::json report = {
           {"version", RETARGET_VERSION},
@@ -250,13 +279,18 @@ void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, co
             {"width", result.pixels.width()},
             {"height", result.pixels.height()}}},
           {"method", to_string(method)},
+          {"seed", opt.seed},
           {"plan", {{"method", r.plan->method}, {"cost", r.plan->cost}, {"operations", r.plan->ops.size()}}},
           {"significance", opt.in.significance.empty() ? "saliency" : opt.in.significance.string()},
           {"global_saliency", r.global_method},
           {"backend", r.backend.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.backend)},
+          {"backend_device", r.backend_report.device},
+          {"backend_notice", r.backend_report.notice},
+          {"backend_levels", backend_levels_report(r.backend_report)},
           {"stages", stages},
           {"texture_ms", texture_report(r.texture_ms)},
-          {"synthesis_levels", levels}};
+          {"synthesis_levels", levels},
+          {"peak_rss_mib", peak_rss_mib()}};
       write(opt.in.report,
             [&] { write_file_atomically(opt.in.report, report.dump(2) + "\n", opt.in.overwrite); });
     }
@@ -299,7 +333,8 @@ void run_analyze(const InputOptions& opt, const JobControl& outer) {
                                    {"input", {{"path", opt.input.string()}, {"width", w}, {"height", h}}},
                                    {"global_saliency", pipeline.results().global_method},
                                    {"stages", stages},
-                                   {"texture_ms", texture_report(pipeline.results().texture_ms)}};
+                                   {"texture_ms", texture_report(pipeline.results().texture_ms)},
+                                   {"peak_rss_mib", peak_rss_mib()}};
     write_file_atomically(opt.report, report.dump(2) + "\n", opt.overwrite);
   }
   if (!opt.quiet)

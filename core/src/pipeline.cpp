@@ -192,6 +192,22 @@ void Pipeline::set_method(ResizeMethod method) {
 void Pipeline::set_backend(BackendChoice backend) {
   if (backend == backend_) return;
   backend_ = backend;
+  backend_instance_.reset();
+  invalidate_from(Stage::synthesis);
+}
+
+SynthesisBackend& Pipeline::backend_instance() {
+  if (!backend_instance_) {
+    backend_note_.clear();
+    backend_instance_ = backends_(backend_, backend_note_);
+    if (!backend_instance_) throw Error(ErrorKind::internal, "the backend factory returned no backend");
+  }
+  return *backend_instance_;
+}
+
+void Pipeline::set_seed(std::uint64_t seed) {
+  if (seed == options_.synthesis.seed) return;
+  options_.synthesis.seed = seed;
   invalidate_from(Stage::synthesis);
 }
 
@@ -359,10 +375,8 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       break;
     }
     case Stage::synthesis: {
-      std::string note;
-      std::unique_ptr<SynthesisBackend> backend = backends_(backend_, note);
-      results_.backend = backend->name();
-      results_.note = note;
+      SynthesisBackend& backend = backend_instance();
+      results_.note = backend_note_;
       SynthesisInput in{photo_f32_, *results_.tmask, convert(*results_.initial, SampleType::f32),
                         *results_.tmask_out, *results_.backward_map};
       std::vector<std::shared_ptr<const Image>> last_of_level;
@@ -371,7 +385,9 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
         last_of_level[p.level] = p.image;
         if (preview) preview(p);
       };
-      SynthesisResult r = synthesize(in, options_.synthesis, *backend, job, sink);
+      SynthesisResult r = synthesize(in, options_.synthesis, backend, job, sink);
+      results_.backend = backend.name();  // after the run: a fallback may have renamed it
+      results_.backend_report = backend.report();
       results_.before_merge = share(std::move(r.output));
       results_.levels = std::move(last_of_level);
       r.output = Image();
@@ -379,10 +395,8 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       break;
     }
     case Stage::merge: {
-      std::string note;
-      std::unique_ptr<SynthesisBackend> backend = backends_(backend_, note);
       MergeInput in{photo_f32_, *results_.before_merge, *results_.tmask_out, *results_.backward_map};
-      MergeResult r = merge(in, options_.merge, *backend, job, {});
+      MergeResult r = merge(in, options_.merge, backend_instance(), job, {});
       results_.result = share(to_photo_layout(r.output, *results_.initial));
       break;
     }
@@ -485,6 +499,7 @@ void PipelineWorker::loop(std::stop_token stop) {
       pipeline_->set_target(job.target_width, job.target_height);
       pipeline_->set_method(job.method);
       pipeline_->set_backend(job.backend);
+      pipeline_->set_seed(job.seed);
       pipeline_->set_strokes(std::move(job.strokes));
       pipeline_->run_until(job.last, control, preview);
       done.kind = PipelineEvent::Kind::finished;

@@ -139,12 +139,22 @@ Sites make_sites(const Level& lv, const SynthesisOptions& o, const JobControl& j
   s.grid_width = (w - 1) / sp + 1;
   s.grid_height = (h - 1) / sp + 1;
   s.grid.assign(static_cast<std::size_t>(s.grid_width) * s.grid_height, -1);
+  // Where grid cell g puts its patch centre along an axis of length n, or -1 for no patch.
+  auto centre = [&](int g, int n) {
+    if (!o.whole_patches || n < 2 * r + 1) return g * sp;
+    const int c = std::clamp(g * sp, r, n - 1 - r);
+    return g > 0 && std::clamp((g - 1) * sp, r, n - 1 - r) == c ? -1 : c;
+  };
   for (int gy = 0; gy < s.grid_height; ++gy) {
     if ((gy & 15) == 0) job.check_cancel();
+    const int cy = centre(gy, h);
+    if (cy < 0) continue;
     for (int gx = 0; gx < s.grid_width; ++gx) {
+      const int cx = centre(gx, w);
+      if (cx < 0) continue;
       PatchSite p;
-      p.x = gx * sp;
-      p.y = gy * sp;
+      p.x = cx;
+      p.y = cy;
       p.x0 = std::max(-r, -p.x);
       p.x1 = std::min(r, w - 1 - p.x);
       p.y0 = std::max(-r, -p.y);
@@ -208,10 +218,11 @@ std::vector<std::int32_t> upsample(const Coarse& c, const Sites& fine, const Lev
     const int cx = std::clamp(static_cast<int>(std::lround(pcx)), 0, c.width - 1);
     const int cy = std::clamp(static_cast<int>(std::lround(pcy)), 0, c.height - 1);
     int best = -1, best_d = std::numeric_limits<int>::max();
-    const int gx0 = std::max(0, (cx - r + spacing - 1) / spacing);
-    const int gx1 = std::min(c.sites.grid_width - 1, (cx + r) / spacing);
-    const int gy0 = std::max(0, (cy - r + spacing - 1) / spacing);
-    const int gy1 = std::min(c.sites.grid_height - 1, (cy + r) / spacing);
+    // A cell's patch may sit up to r from the cell (whole_patches), hence the 2r reach.
+    const int gx0 = std::max(0, (cx - 2 * r + spacing - 1) / spacing);
+    const int gx1 = std::min(c.sites.grid_width - 1, (cx + 2 * r) / spacing);
+    const int gy0 = std::max(0, (cy - 2 * r + spacing - 1) / spacing);
+    const int gy1 = std::min(c.sites.grid_height - 1, (cy + 2 * r) / spacing);
     for (int gy = gy0; gy <= gy1; ++gy)
       for (int gx = gx0; gx <= gx1; ++gx) {
         const std::int32_t si = c.sites.grid[static_cast<std::size_t>(gy) * c.sites.grid_width + gx];
@@ -270,13 +281,16 @@ double site_distance(const Level& lv, const Image& out, const PatchSite& s, std:
   return colour + static_cast<double>(omega) * spatial;
 }
 
-// Fixed groups of sites for the M-step (a hash of the grid position, so neither the site order
-// nor the thread count matters).
-std::vector<std::vector<std::size_t>> penalty_groups(const Sites& sites, int groups, int spacing) {
+// Fixed groups of sites for the M-step (a seeded hash of the grid position, so neither the site
+// order nor the thread count matters).
+std::vector<std::vector<std::size_t>> penalty_groups(const Sites& sites, int groups, int spacing,
+                                                     std::uint64_t seed) {
   std::vector<std::vector<std::size_t>> out(static_cast<std::size_t>(groups));
+  const auto salt = static_cast<std::uint32_t>((seed - 1) * 0x9E3779B97F4A7C15ull >> 32);
   for (std::size_t i = 0; i < sites.list.size(); ++i) {
     std::uint32_t hsh = static_cast<std::uint32_t>(sites.list[i].x / spacing) * 0x9E3779B1u ^
                         (static_cast<std::uint32_t>(sites.list[i].y / spacing) + 0x7F4A7C15u) * 0x85EBCA77u;
+    hsh ^= salt;
     hsh ^= hsh >> 15;
     hsh *= 0x2C1B3C6Du;
     hsh ^= hsh >> 13;
@@ -484,8 +498,8 @@ SynthesisResult synthesize(const SynthesisInput& input, const SynthesisOptions& 
       std::vector<double> prev_distance(ns, 0.0), distance(ns), start_weight(ns, 1.0);
       std::vector<Match> matches(ns);
       std::vector<SearchWindow> windows(ns);
-      const auto groups =
-          penalty_groups(sites, std::min<int>(options.penalty_groups, static_cast<int>(ns)), options.spacing);
+      const auto groups = penalty_groups(sites, std::min<int>(options.penalty_groups, static_cast<int>(ns)),
+                                         options.spacing, options.seed);
       std::vector<PatchSite> g_sites;
       std::vector<SearchWindow> g_windows;
       std::vector<std::int32_t> g_prev;

@@ -530,7 +530,8 @@ void CpuBackend::vote(const VoteRequest& rq, const JobControl& job) {
     for (int gx = 0; gx < rq.grid_width; ++gx) {
       const std::int32_t si = rq.site_grid[static_cast<std::size_t>(gy) * rq.grid_width + gx];
       if (si >= static_cast<std::int32_t>(rq.sites.size()) ||
-          (si >= 0 && (rq.sites[si].x != gx * rq.spacing || rq.sites[si].y != gy * rq.spacing)))
+          (si >= 0 && (std::abs(rq.sites[si].x - gx * rq.spacing) > r_ ||
+                       std::abs(rq.sites[si].y - gy * rq.spacing) > r_)))
         throw Error(ErrorKind::usage, "cpu synthesis backend: site grid cell (" + std::to_string(gx) + ", " +
                                           std::to_string(gy) + ") names the wrong site");
     }
@@ -539,18 +540,21 @@ void CpuBackend::vote(const VoteRequest& rq, const JobControl& job) {
     for (int y = y0; y < y1; ++y) {
       const std::uint8_t* m = view_row<std::uint8_t>(rq.mask, y);
       float* o = view_row_mut<float>(rq.output, y);
-      const int gy0 = y - r <= 0 ? 0 : (y - r + sp - 1) / sp,
-                gy1 = std::min(rq.grid_height - 1, (y + r) / sp);
+      // A cell's patch sits within r of the cell (see SynthesisOptions::whole_patches): cells up
+      // to 2r away may cover the pixel, and only the patch's own extent decides.
+      const int gy0 = y - 2 * r <= 0 ? 0 : (y - 2 * r + sp - 1) / sp,
+                gy1 = std::min(rq.grid_height - 1, (y + 2 * r) / sp);
       for (int x = 0; x < w; ++x) {
         if (!m[x]) continue;
-        const int gx0 = x - r <= 0 ? 0 : (x - r + sp - 1) / sp,
-                  gx1 = std::min(rq.grid_width - 1, (x + r) / sp);
+        const int gx0 = x - 2 * r <= 0 ? 0 : (x - 2 * r + sp - 1) / sp,
+                  gx1 = std::min(rq.grid_width - 1, (x + 2 * r) / sp);
         double sum[3] = {0, 0, 0}, wsum = 0;
         for (int gy = gy0; gy <= gy1; ++gy)
           for (int gx = gx0; gx <= gx1; ++gx) {
             const std::int32_t si = rq.site_grid[static_cast<std::size_t>(gy) * rq.grid_width + gx];
             if (si < 0) continue;
             const PatchSite& s = rq.sites[si];
+            if (x < s.x + s.x0 || x > s.x + s.x1 || y < s.y + s.y0 || y > s.y + s.y1) continue;
             const std::int32_t q = rq.matches[si].index;
             const int ex = q % ew_ + (x - s.x), ey = q / ew_ + (y - s.y);
             const float* e = ex4_.data() + 4 * (static_cast<std::size_t>(ey) * ew_ + ex);

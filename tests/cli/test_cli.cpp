@@ -9,8 +9,11 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "cli_runner.hpp"
 #include "retarget/exif.hpp"
@@ -141,6 +144,7 @@ TEST_F(CliTest, WritesPlanReportAndDumps) {
   EXPECT_EQ(report["output"]["width"], 300);
   EXPECT_EQ(report["method"], "synthesis");  // the default
   EXPECT_EQ(report["synthesis_levels"].size(), 3u);
+  EXPECT_GT(report["peak_rss_mib"].get<double>(), 1.0);  // getrusage's peak, in MiB
   std::vector<std::string> stages;
   for (const auto& s : report["stages"]) {
     stages.push_back(s["stage"]);
@@ -279,4 +283,117 @@ TEST_F(CliTest, SigintStopsWithinASecondAndWritesNothing) {
   EXPECT_LT(r.seconds, 0.7 + 1.0);
   EXPECT_FALSE(fs::exists(out));
   for (const auto& f : files()) EXPECT_TRUE(f == "big.png" || f == "sig.png") << "left behind: " << f;
+}
+
+// ---- retarget eval ----------------------------------------------------------------------------
+
+namespace {
+
+// The rows of a CSV file with a header line, as maps from column name to cell (no quoted cells).
+std::vector<std::map<std::string, std::string>> read_csv(const fs::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  auto split = [](const std::string& s) {
+    std::vector<std::string> cells;
+    std::stringstream ss(s);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    if (!s.empty() && s.back() == ',') cells.emplace_back();
+    return cells;
+  };
+  std::getline(in, line);
+  const auto header = split(line);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    const auto cells = split(line);
+    std::map<std::string, std::string> row;
+    for (std::size_t i = 0; i < header.size() && i < cells.size(); ++i) row[header[i]] = cells[i];
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST_F(CliTest, EvalScoresEachMethodAndWritesTablesAndASheet) {
+  const auto out = path("eval");
+  const auto r = run({"eval", (kSamples / "dandelions.jpg").string(), "--methods", "scale,crop", "--width",
+                      "50%", "--max-side", "160", "--out-dir", out.string(), "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << "--quiet printed: " << r.err;
+  const auto rows = read_csv(out / "results.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].at("method"), "scale");
+  EXPECT_EQ(rows[1].at("method"), "crop");
+  std::map<std::string, std::map<std::string, double>> v;
+  for (const auto& row : rows) {
+    EXPECT_EQ(row.at("photo"), "dandelions.jpg");
+    EXPECT_EQ(row.at("width"), "80");  // 500x281 downscaled to 160x90, then halved
+    EXPECT_EQ(row.at("height"), "90");
+    for (const char* k : {"coherence", "completeness", "bds", "seconds"})
+      v[row.at("method")][k] = std::stod(row.at(k));
+  }
+  for (const auto& [method, s] : v) {
+    EXPECT_GE(s.at("coherence"), 0.0) << method;
+    EXPECT_LT(s.at("coherence"), 1.0) << method;
+    EXPECT_GT(s.at("completeness"), 0.0) << method;  // half the photo is gone either way
+    EXPECT_LT(s.at("completeness"), 1.0) << method;
+    EXPECT_NEAR(s.at("bds"), s.at("coherence") + s.at("completeness"), 1e-6) << method;
+    EXPECT_GE(s.at("seconds"), 0.0) << method;
+  }
+  // A crop copies source pixels (nothing new: coherent) but drops half of them (incomplete); a
+  // scaling distorts every patch, so its output is less coherent than the crop's.
+  EXPECT_LT(v["crop"]["coherence"], v["crop"]["completeness"]);
+  EXPECT_LT(v["crop"]["coherence"], v["scale"]["coherence"]);
+
+  const std::string md = read_file(out / "results.md");
+  EXPECT_NE(md.find("| dandelions.jpg | - | scale |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| dandelions.jpg | - | crop |"), std::string::npos) << md;
+  EXPECT_NE(md.find("lower is better"), std::string::npos);
+  EXPECT_NE(md.find("## Mean per category"), std::string::npos);
+  // Source, scale and crop side by side at the source's height.
+  const retarget::Photo sheet = retarget::load_photo(out / "dandelions_sheet.png");
+  EXPECT_EQ(sheet.pixels.width(), 160 + 80 + 80 + 2 * 8);
+  EXPECT_GT(sheet.pixels.height(), 90);  // the labels are below the pictures
+  EXPECT_EQ(retarget::load_photo(out / "dandelions_crop.png").pixels.width(), 80);
+  EXPECT_EQ(retarget::load_photo(out / "dandelions_scale.png").pixels.width(), 80);
+}
+
+TEST_F(CliTest, EvalReadsCategoriesAndSkipsUnreadablePhotos) {
+  const auto photos = path("photos");
+  fs::create_directories(photos);
+  fs::copy_file(kSamples / "grass.png", photos / "grass.png");
+  std::ofstream(photos / "broken.jpg") << "not a photo";
+  std::ofstream(photos / "MANIFEST.tsv") << "file\tcategory\tnotes\ngrass.png\tpure_texture\tx\n";
+  const auto out = path("eval");
+  const auto r = run({"eval", photos.string(), "--methods", "crop", "--width", "60%", "--max-side", "96",
+                      "--out-dir", out.string(), "-q"});
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("broken.jpg"), std::string::npos) << r.err;
+  const auto rows = read_csv(out / "results.csv");
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0].at("photo"), "grass.png");
+  EXPECT_EQ(rows[0].at("category"), "pure_texture");
+  EXPECT_NE(read_file(out / "results.md").find("| pure_texture | 1 | crop |"), std::string::npos);
+  EXPECT_FALSE(fs::exists(out / "broken_crop.png"));
+}
+
+TEST_F(CliTest, EvalRefusesBadRequestsWithOneLineAndNoFiles) {
+  const std::string in = (kSamples / "dandelions.jpg").string();
+  const std::string out = path("eval").string();
+  const std::vector<std::vector<std::string>> cases = {
+      {"eval", path("missing.jpg").string(), "--width", "50%", "--out-dir", out},    // missing photo
+      {"eval", in, "--methods", "scale,magic", "--width", "50%", "--out-dir", out},  // unknown method
+      {"eval", in, "--methods", "scale,", "--width", "50%", "--out-dir", out},
+      {"eval", in, "--width", "abc", "--out-dir", out},
+      {"eval", in, "--width", "50%"},  // no --out-dir
+      {"eval", in, "--out-dir", out},  // no size
+      {"eval", in, "--width", "150%", "--methods", "crop", "--max-side", "64", "--out-dir", out},
+  };
+  for (const auto& args : cases) {
+    const auto r = run(args);
+    EXPECT_TRUE(r.exit_code == 2 || r.exit_code == 3) << args[1] << " " << args[3] << ": " << r.err;
+    EXPECT_EQ(cli_test::line_count(r.err), 1) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << args[3];
+  }
 }

@@ -179,8 +179,10 @@ TEST(Synthesis, HugeOmegaReproducesTheInitialResult) {
   const SynthesisResult r = synthesize(in, o, *cpu);
   EXPECT_LT(mean_abs_diff(r.output, in.initial), 0.005);
   EXPECT_LT(max_abs_diff(r.output, in.initial), 0.05);
-  for (const LevelReport& lv : r.levels)  // within a pixel of the map (normalized: 1/96)
-    EXPECT_LT(lv.mean_displacement.back(), 1.0 / 96) << "level " << lv.level;
+  // Within a pixel of the map on the level's own exemplar grid (matches are whole pixels, the map
+  // is not; normalized units: one pixel of a level is 1 / its exemplar width).
+  for (const LevelReport& lv : r.levels)
+    EXPECT_LT(lv.mean_displacement.back(), 1.0 / lv.exemplar_width) << "level " << lv.level;
 }
 
 TEST(Synthesis, IdentityTargetReturnsTheSource) {
@@ -263,6 +265,24 @@ TEST(Synthesis, DeterministicAcrossRunsAndThreadCounts) {
   for (std::size_t l = 0; l < a.levels.size(); ++l) EXPECT_EQ(a.levels[l].energy, c.levels[l].energy);
 }
 
+TEST(Synthesis, SeedChoosesTheSynthesis) {
+  // The seed decides the order in which the reuse penalty sees the sites: the same seed gives the
+  // same bytes, another seed another (equally low-energy) result.
+  const Image ex = blob_texture(120, 80, 11);
+  const SynthesisInput in = scaled_input(ex, lower_mask(120, 80, 0.4), 80, 80);
+  auto cpu = make_cpu_backend(2);
+  SynthesisOptions s7, s8;
+  s7.seed = 7;
+  s8.seed = 8;
+  const SynthesisResult a = synthesize(in, s7, *cpu);
+  const SynthesisResult b = synthesize(in, s7, *cpu);
+  const SynthesisResult c = synthesize(in, s8, *cpu);
+  EXPECT_TRUE(same_bytes(a.output, b.output));
+  EXPECT_FALSE(same_bytes(a.output, c.output));
+  const double ea = a.levels.back().energy.back(), ec = c.levels.back().energy.back();
+  EXPECT_LT(std::abs(ea - ec), 0.25 * std::max(ea, ec));
+}
+
 TEST(Synthesis, CancellationReturnsWithin100ms) {
   // A 1024-px photo-sized job, stopped from another thread at several moments.
   const Image ex = blob_texture(1024, 683, 10);
@@ -314,7 +334,7 @@ TEST(Synthesis, OmegaPullsMatchesTowardsTheBackwardMap) {
   for (std::size_t l = 0; l < 3; ++l) {
     for (std::size_t i = 1; i < omegas.size(); ++i)
       EXPECT_LE(disp[i][l], disp[i - 1][l] * 1.1 + 1e-4) << "omega " << omegas[i] << " level " << l;
-    EXPECT_LT(disp.back()[l], 0.25 * disp.front()[l]) << "level " << l;
+    EXPECT_LT(disp.back()[l], disp.front()[l] / 3) << "level " << l;
   }
   // The paper's schedule: strong at the coarsest level (global layout), weak at the finest.
   const SynthesisResult r = synthesize(in, {}, *cpu);

@@ -102,6 +102,7 @@ struct PipelineResults {
   std::string global_method;                         // "manifold_ranking" or "hierarchical"
   std::string backend;                               // the synthesis backend that ran, e.g. "cpu"
   std::string note;                                  // a line for the user, e.g. a backend fallback
+  BackendReport backend_report;                      // what the backend said about the synthesis
   TextureTimings texture_ms;
 };
 
@@ -121,6 +122,7 @@ class Pipeline {
   void set_target(int width, int height);
   void set_method(ResizeMethod method);
   void set_backend(BackendChoice backend);
+  void set_seed(std::uint64_t seed);                 // SynthesisOptions::seed; invalidates the synthesis
   void set_options(const PipelineOptions& options);  // invalidates everything
   void set_edits(PipelineEdits edits);               // invalidates tmask or significance and after
   void set_strokes(std::vector<Stroke> strokes);     // the same for strokes only
@@ -153,6 +155,10 @@ class Pipeline {
   int target_width_ = 0, target_height_ = 0;
   ResizeMethod method_ = ResizeMethod::synthesis;
   BackendChoice backend_ = BackendChoice::automatic;
+  // Made on first use and kept while the choice stands: a CUDA context is worth reusing.
+  std::unique_ptr<SynthesisBackend> backend_instance_;
+  std::string backend_note_;
+  SynthesisBackend& backend_instance();
   std::array<StageStats, kStageCount> stats_{};
   PipelineResults results_;
   TextureMaps texture_;  // kept whole for dumps
@@ -166,6 +172,7 @@ struct PipelineJob {
   int target_width = 0, target_height = 0;
   ResizeMethod method = ResizeMethod::synthesis;
   BackendChoice backend = BackendChoice::automatic;
+  std::uint64_t seed = 1;  // the synthesis seed (SynthesisOptions::seed)
   std::vector<Stroke> strokes;
   // The job stops after this stage (run_until): Stage::significance is the editor's analysis-only
   // job after a brush stroke, so the T-mask and heat map update without starting a synthesis.

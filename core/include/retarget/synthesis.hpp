@@ -22,6 +22,7 @@
 #include <functional>
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "retarget/image.hpp"
@@ -55,12 +56,21 @@ struct SynthesisOptions {
   // grid patch that overlaps a T' pixel takes part. 1 = a patch at every pixel (4x slower).
   // Must be in 1..(patch_size+1)/2 so that every output pixel is covered.
   int spacing = 2;
+  // true: a grid patch that would cross the output's border moves inward until it lies whole inside
+  // (a cell whose moved patch repeats its neighbour's stays empty), so every comparison is between
+  // whole patches — the tensor-core search takes them all; false: such patches are cut at the
+  // border and compare only their visible part. Levels smaller than a patch always cut.
+  bool whole_patches = true;
   // The M-step lets the sites search in this many fixed groups, one group after another, each
   // under the usage counts t left by the groups before it ("how often q is used now"). With 1
   // group every site sees the previous iteration's counts, and sites with similar neighbourhoods
   // all jump onto the same unused patch at once and off it again at the next step, so the penalty
   // would raise reuse instead of lowering it. Has no effect when β = 0.
   int penalty_groups = 16;
+  // Which group each site falls in (a seeded hash of its grid position), hence the order in which
+  // the penalty sees the sites. The only free choice of the method: the same seed gives the same
+  // output bit for bit; another seed gives another, equally valid, synthesis.
+  std::uint64_t seed = 1;
   // How a finer level starts. true: through the coarser level's matches (each site takes the
   // exemplar patch its coarse match points to, scaled up, and the E-step assembles them), which
   // keeps the detail a pixel upsampling blurs away, so the finer level starts from real texture
@@ -183,6 +193,20 @@ struct VoteRequest {
   int grid_width = 0, grid_height = 0, spacing = 1;
 };
 
+// What a backend says about its work, for reports and the editor (the CPU reference: nothing).
+struct BackendLevelReport {
+  int exemplar_width = 0, exemplar_height = 0;
+  std::string path;             // how the search ran, e.g. "tensor_tf32", "exact_simt", "cpu"
+  double search_device_ms = 0;  // device time of the search kernels
+  double search_ms = 0, vote_ms = 0, setup_ms = 0;  // host time inside the calls
+  double search_tflops = 0;                         // effective rate of the distance computation
+};
+struct BackendReport {
+  std::string device;                      // e.g. "NVIDIA H100 80GB HBM3"; empty for the CPU
+  std::string notice;                      // e.g. an out-of-memory fallback to the CPU
+  std::vector<BackendLevelReport> levels;  // one per begin_level since the backend was made
+};
+
 // A synthesis backend. Parity between backends: synthesize() computes every reported energy
 // itself from the returned matches, so two backends that return the same matches report identical
 // energies; a backend must return, for every site, a match whose cost is within a relative 1e-5
@@ -200,6 +224,7 @@ class SynthesisBackend {
   virtual void nearest_neighbours(const SearchRequest& request, std::span<Match> matches,
                                   const JobControl& job) = 0;
   virtual void vote(const VoteRequest& request, const JobControl& job) = 0;
+  virtual BackendReport report() const { return {}; }
 };
 
 // The multi-threaded exact CPU reference. threads = 0 uses all hardware threads. The result does not
@@ -225,7 +250,7 @@ std::unique_ptr<SynthesisBackend> make_cpu_backend(int threads = 0);
 // LevelReport::start_energy[k] >= search_energy[k] >= energy[k]; with β = 0 energy[] never rises
 // within a level.
 // Reports Progress{"synthesis", level, k, energy, fraction} and a Preview after every iteration.
-// Deterministic: no randomness (so no seed), and backends are exact.
+// Deterministic: the output depends on the seed (penalty groups) only, and backends are exact.
 // Throws Error(usage) for mismatched sizes, wrong channel counts or types, an empty exemplar
 // T-region, an exemplar smaller than a patch, or options out of range; Error(cancelled) when
 // job.stop is triggered.

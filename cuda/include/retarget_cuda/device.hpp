@@ -12,7 +12,8 @@ struct DeviceInfo {
   std::string name;        // e.g. "NVIDIA H100 80GB HBM3"; empty when unavailable
   int compute_major = 0, compute_minor = 0;
   std::size_t memory_bytes = 0;
-  std::string reason;  // why not available, e.g. "CUDA driver version is insufficient for CUDA runtime version"
+  std::string
+      reason;  // why not available, e.g. "CUDA driver version is insufficient for CUDA runtime version"
 };
 
 // Queries device 0. Never throws; a missing driver or device is reported in `reason`.

@@ -1,0 +1,435 @@
+// The tensor-core ranking of the M-step (compute capability 8.0+): for 128 sites at a time, the
+// TF32 distance to every candidate of their windows' union, keeping each site's best few for the
+// exact re-rank (search_exact.cu). It never decides a match itself, so its rounding can only cost a
+// miss when the true winner falls out of every block's kept set.
+//
+// The distance is expanded as cost/μ = na + nc − 2·(ã·b' + u·v):
+//   b' = exemplar − level mean, as TF32, read straight from an exemplar row tile in shared memory
+//        (the patch of candidate n at k = (dy, dx, c) is tile[dy][3(n + dx) + c], so one tile of
+//        patch-height rows serves 256 neighbouring candidates — no materialized patch matrix);
+//   ã  = the site's patch minus its own mean colour: centring the query keeps the TF32 products
+//        as small as the local contrast (which is where near-ties are), and since Σã = 0 per
+//        channel, ã·b' = ã·(b' − mean b');
+//   u·v = n·mean(a')·mean(b') + ω·n·(c·x̂_q): the mean and spatial cross terms, five products in
+//        split precision (hi·hi + hi·lo + lo·hi, three TF32 slots each), nearly FP32-exact;
+//   na, nc = the remaining per-site and per-candidate constants, in FP32.
+// Each warp computes a 64x64 block with mma.sync m16n8k8 and keeps, per thread and site, its two
+// best (cost, index) pairs; at the end the block keeps the best kTopK of each site.
+#include <math_constants.h>
+
+#include <cfloat>
+
+#include "kernels.hpp"
+
+namespace retarget_cuda::detail {
+namespace {
+
+constexpr int kThreads = 256;
+constexpr int kLdx = kTileN + 8;  // row stride of the extra B slots (conflict-free fragment loads)
+
+// Shared-memory layout, the same on host and device.
+struct TcLayout {
+  int lda, rs, wpix;  // A row stride (words), B tile row stride (words), pixels per B tile row
+  size_t b_off, bx_off, ncmu_off, lohi_off, na_off, win_off, f_off, total;
+};
+
+__host__ __device__ inline size_t align16(size_t v) {
+  return (v + 15) / 16 * 16;
+}
+
+__host__ __device__ inline TcLayout tc_layout(int patch) {
+  TcLayout L{};
+  L.lda = tc_ka(patch) + 4;  // ≡ 4 (mod 8) words: the 8x4 fragment reads hit 32 distinct banks
+  L.wpix = kTileN + patch - 1;
+  L.rs = 3 * L.wpix;
+  const size_t a_bytes = static_cast<size_t>(kTileM) * L.lda * 4;
+  const size_t b_bytes = 2ull * patch * L.rs * 4;
+  L.b_off = align16(a_bytes);
+  // The final merge reuses A and B: kTileM rows of 32 entries.
+  const size_t ab = L.b_off + align16(b_bytes);
+  const size_t merge = static_cast<size_t>(kTileM) * 32 * sizeof(TopEntry);
+  L.bx_off = align16(ab > merge ? ab : merge);
+  L.ncmu_off = L.bx_off + align16(2ull * kExtra * kLdx * 4);
+  L.lohi_off = L.ncmu_off + align16(2ull * kTileN * sizeof(float2));
+  L.na_off = L.lohi_off + align16(2ull * kTileM * sizeof(int2));
+  L.win_off = L.na_off + align16(kTileM * 4);
+  L.f_off = L.win_off + align16(kTileM * sizeof(int4));
+  L.total = L.f_off + align16(static_cast<size_t>(tc_d8(patch)) * 4);
+  return L;
+}
+
+struct TcArgs {
+  const std::uint32_t* feat;
+  const float* na;
+  const int4* slot_win;
+  const int4* bbox;
+  LevelData lv;
+  const std::int32_t* counts;
+  float omega_n;  // ω·n
+  float beta;
+  int splits;
+  TopEntry* part;
+  const volatile int* stop;
+};
+
+#if defined(__CUDA_ARCH__) && __CUDA_ARCH__ >= 800
+
+__device__ __forceinline__ unsigned int smem_addr(const void* p) {
+  return static_cast<unsigned int>(__cvta_generic_to_shared(p));
+}
+__device__ __forceinline__ void cp_async4(void* dst, const void* src) {
+  asm volatile("cp.async.ca.shared.global [%0], [%1], 4;\n" ::"r"(smem_addr(dst)), "l"(src));
+}
+__device__ __forceinline__ void cp_async16(void* dst, const void* src) {
+  asm volatile("cp.async.cg.shared.global [%0], [%1], 16;\n" ::"r"(smem_addr(dst)), "l"(src));
+}
+__device__ __forceinline__ void cp_async_commit() {
+  asm volatile("cp.async.commit_group;\n" ::);
+}
+template <int N>
+__device__ __forceinline__ void cp_async_wait() {
+  asm volatile("cp.async.wait_group %0;\n" ::"n"(N));
+}
+__device__ __forceinline__ unsigned int tf32(float x) {
+  unsigned int r;
+  asm("cvt.rna.tf32.f32 %0, %1;\n" : "=r"(r) : "f"(x));
+  return r;
+}
+__device__ __forceinline__ void mma(float* c, unsigned a0, unsigned a1, unsigned a2, unsigned a3, unsigned b0,
+                                    unsigned b1) {
+  asm("mma.sync.aligned.m16n8k8.row.col.f32.tf32.tf32.f32 {%0,%1,%2,%3}, {%4,%5,%6,%7}, {%8,%9}, "
+      "{%0,%1,%2,%3};\n"
+      : "+f"(c[0]), "+f"(c[1]), "+f"(c[2]), "+f"(c[3])
+      : "r"(a0), "r"(a1), "r"(a2), "r"(a3), "r"(b0), "r"(b1));
+}
+
+#endif
+
+// One block per (tile of 128 slots, split); the split takes every splits-th row segment of the
+// tile's union window. Row segments are double-buffered through cp.async.
+__global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
+#if defined(__CUDA_ARCH__) && __CUDA_ARCH__ >= 800
+  extern __shared__ __align__(16) unsigned char smem[];
+  const LevelData& lv = p.lv;
+  const int P = lv.patch, r = P / 2, d = 3 * P * P, d8 = tc_d8(P), ka = tc_ka(P);
+  const TcLayout L = tc_layout(P);
+  std::uint32_t* sA = reinterpret_cast<std::uint32_t*>(smem);
+  std::uint32_t* sB = reinterpret_cast<std::uint32_t*>(smem + L.b_off);
+  std::uint32_t* sBx = reinterpret_cast<std::uint32_t*>(smem + L.bx_off);
+  float2* sNcMu = reinterpret_cast<float2*>(smem + L.ncmu_off);
+  int2* sLoHi = reinterpret_cast<int2*>(smem + L.lohi_off);
+  float* sNa = reinterpret_cast<float*>(smem + L.na_off);
+  int4* sWin = reinterpret_cast<int4*>(smem + L.win_off);
+  int* sF = reinterpret_cast<int*>(smem + L.f_off);
+  __shared__ int sStop;
+
+  const int tid = threadIdx.x, lane = tid & 31, warp = tid >> 5;
+  const int g = lane >> 2, tq = lane & 3, wm = warp >> 2, wn = warp & 3;
+  const int tile = blockIdx.x, split = blockIdx.y;
+  const int4 bb = p.bbox[tile];
+  const int segs = (bb.z - bb.x + kTileN) / kTileN;
+  const int items = (bb.w - bb.y + 1) * segs;
+
+  // The tile's queries stay resident for the whole search.
+  {
+    const std::uint32_t* gA = p.feat + static_cast<size_t>(tile) * kTileM * ka;
+    const int per_row = ka / 4;
+    for (int i = tid; i < kTileM * per_row; i += kThreads) {
+      const int row = i / per_row, c = i - row * per_row;
+      cp_async16(sA + row * L.lda + 4 * c, gA + static_cast<size_t>(row) * ka + 4 * c);
+    }
+    for (int i = tid; i < kTileM; i += kThreads) {
+      sNa[i] = p.na[tile * kTileM + i];
+      sWin[i] = p.slot_win[tile * kTileM + i];
+    }
+    for (int k = tid; k < d8; k += kThreads) sF[k] = k < d ? (k / (3 * P)) * L.rs + k % (3 * P) : 0;
+    if (tid == 0) sStop = 0;
+  }
+  cp_async_commit();
+
+  // Issues the copies of row segment `item` into buffer `buf`.
+  auto issue = [&](int item, int buf) {
+    const int y = bb.y + item / segs, x0 = bb.x + (item % segs) * kTileN;
+    std::uint32_t* dst = sB + buf * P * L.rs;
+    const int total = P * L.wpix;
+    for (int i = tid; i < total; i += kThreads) {
+      const int dy = i / L.wpix, px = i - dy * L.wpix;
+      const int ex = min(x0 - r + px, lv.ew - 1);
+      const std::uint32_t* src = lv.exb + (static_cast<size_t>(y - r + dy) * lv.ew + ex) * 3;
+      std::uint32_t* o = dst + dy * L.rs + 3 * px;
+      cp_async4(o, src);
+      cp_async4(o + 1, src + 1);
+      cp_async4(o + 2, src + 2);
+    }
+  };
+
+  float b1[8], b2[8];
+  int i1[8], i2[8];
+#pragma unroll
+  for (int k = 0; k < 8; ++k) b1[k] = b2[k] = FLT_MAX, i1[k] = i2[k] = -1;
+
+  if (split < items) issue(split, 0);
+  cp_async_commit();
+
+  const int xmax = min(bb.z, lv.ew - 1 - r);
+  int n = 0;
+  for (int item = split; item < items; item += p.splits, ++n) {
+    const int buf = n & 1;
+    if (item + p.splits < items) issue(item + p.splits, buf ^ 1);
+    cp_async_commit();
+
+    const int y = bb.y + item / segs, x0 = bb.x + (item % segs) * kTileN;
+    // Per-candidate constants and the split-precision v of the extra slots (one column a thread).
+    {
+      const int t = tid;
+      const int x = x0 + t;
+      float nc = 0.0f, mu = CUDART_INF_F;
+      float v[5] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+      if (x <= xmax) {
+        const int q = y * lv.ew + x;
+        const float4 c4 = lv.cand[q];
+        const float xh = lv.xs[x] - lv.xc, yh = lv.ys[y] - lv.yc;
+        nc = c4.w + p.omega_n * (xh * xh + yh * yh);
+        if (lv.valid[q]) mu = 1.0f + p.beta * static_cast<float>(p.counts[q]);
+        v[0] = c4.x, v[1] = c4.y, v[2] = c4.z, v[3] = xh, v[4] = yh;
+      }
+      sNcMu[buf * kTileN + t] = make_float2(nc, mu);
+      std::uint32_t* X = sBx + buf * kExtra * kLdx + t;
+#pragma unroll
+      for (int j = 0; j < 5; ++j) {
+        const unsigned hi = tf32(v[j]);
+        const unsigned lo = tf32(v[j] - __uint_as_float(hi));
+        X[j * kLdx] = hi;
+        X[(5 + j) * kLdx] = lo;
+        X[(10 + j) * kLdx] = hi;
+      }
+      X[15 * kLdx] = 0u;
+      if (t < kTileM) {
+        const int4 w = sWin[t];
+        int2 lh = make_int2(1 << 20, 0);  // empty: no column passes (unsigned)(col - lo) <= len
+        if (y >= w.y && y <= w.w) {
+          const int lo = max(w.x, x0) - x0, hi = min(w.z, x0 + kTileN - 1) - x0;
+          if (lo <= hi) lh = make_int2(lo, hi - lo);
+        }
+        sLoHi[buf * kTileM + t] = lh;
+      }
+    }
+    cp_async_wait<1>();
+    __syncthreads();
+
+    float acc[4][8][4];
+#pragma unroll
+    for (int i = 0; i < 4; ++i)
+#pragma unroll
+      for (int j = 0; j < 8; ++j)
+#pragma unroll
+        for (int e = 0; e < 4; ++e) acc[i][j][e] = 0.0f;
+
+    const std::uint32_t* Ab = sA + (wm * 64 + g) * L.lda + tq;
+    const std::uint32_t* Bb = sB + buf * P * L.rs + 3 * (wn * 64 + g);
+    for (int k0 = 0; k0 < d8; k0 += 8) {
+      const int f0 = sF[k0 + tq], f1 = sF[k0 + tq + 4];
+      unsigned b[8][2];
+#pragma unroll
+      for (int j = 0; j < 8; ++j) {
+        b[j][0] = Bb[f0 + 24 * j];
+        b[j][1] = Bb[f1 + 24 * j];
+      }
+#pragma unroll
+      for (int i = 0; i < 4; ++i) {
+        const std::uint32_t* a = Ab + 16 * i * L.lda + k0;
+        const unsigned a0 = a[0], a1 = a[8 * L.lda], a2 = a[4], a3 = a[8 * L.lda + 4];
+#pragma unroll
+        for (int j = 0; j < 8; ++j) mma(acc[i][j], a0, a1, a2, a3, b[j][0], b[j][1]);
+      }
+    }
+#pragma unroll
+    for (int e2 = 0; e2 < 2; ++e2) {
+      const std::uint32_t* X = sBx + (buf * kExtra + 8 * e2 + tq) * kLdx + wn * 64 + g;
+      unsigned b[8][2];
+#pragma unroll
+      for (int j = 0; j < 8; ++j) {
+        b[j][0] = X[8 * j];
+        b[j][1] = X[4 * kLdx + 8 * j];
+      }
+#pragma unroll
+      for (int i = 0; i < 4; ++i) {
+        const std::uint32_t* a = Ab + 16 * i * L.lda + d8 + 8 * e2;
+        const unsigned a0 = a[0], a1 = a[8 * L.lda], a2 = a[4], a3 = a[8 * L.lda + 4];
+#pragma unroll
+        for (int j = 0; j < 8; ++j) mma(acc[i][j], a0, a1, a2, a3, b[j][0], b[j][1]);
+      }
+    }
+
+    // cost = μ·max(0, na + nc − 2·dot); windows and invalid candidates (μ = ∞) drop out.
+    const int qbase = y * lv.ew + x0;
+#pragma unroll
+    for (int i = 0; i < 4; ++i)
+#pragma unroll
+      for (int h = 0; h < 2; ++h) {
+        const int row = wm * 64 + 16 * i + 8 * h + g;
+        const float na = sNa[row];
+        const int2 lh = sLoHi[buf * kTileM + row];
+        const int s = 2 * i + h;
+#pragma unroll
+        for (int j = 0; j < 8; ++j)
+#pragma unroll
+          for (int e = 0; e < 2; ++e) {
+            const int col = wn * 64 + 8 * j + 2 * tq + e;
+            const float2 cm = sNcMu[buf * kTileN + col];
+            const float cost = fmaxf(fmaf(-2.0f, acc[i][j][2 * h + e], cm.x) + na, 0.0f) * cm.y;
+            if (static_cast<unsigned>(col - lh.x) <= static_cast<unsigned>(lh.y) && cost < b2[s]) {
+              if (cost < b1[s]) {
+                b2[s] = b1[s], i2[s] = i1[s];
+                b1[s] = cost, i1[s] = qbase + col;
+              } else {
+                b2[s] = cost, i2[s] = qbase + col;
+              }
+            }
+          }
+      }
+    // A stop request is read every 16 segments (from mapped host memory, so not every time).
+    if (tid == 0 && (n & 15) == 15 && p.stop) sStop = *p.stop;
+    __syncthreads();
+    if (sStop) break;
+  }
+  cp_async_wait<0>();
+  __syncthreads();
+
+  // Merge: 32 entries per slot (16 threads x 2), keep the best kTopK.
+  TopEntry* M = reinterpret_cast<TopEntry*>(smem);
+#pragma unroll
+  for (int s = 0; s < 8; ++s) {
+    const int row = wm * 64 + 16 * (s >> 1) + 8 * (s & 1) + g;
+    const int slot = wn * 8 + tq * 2;
+    M[row * 32 + slot] = TopEntry{b1[s], i1[s]};
+    M[row * 32 + slot + 1] = TopEntry{b2[s], i2[s]};
+  }
+  __syncthreads();
+  if (tid < kTileM) {
+    TopEntry* m = M + tid * 32;
+    TopEntry* out = p.part + (static_cast<size_t>(tile * p.splits + split) * kTileM + tid) * kTopK;
+    for (int k = 0; k < kTopK; ++k) {
+      int bi = 0;
+      for (int j = 1; j < 32; ++j)
+        if (m[j].cost < m[bi].cost) bi = j;
+      out[k] = m[bi];
+      m[bi].cost = CUDART_INF_F;
+      m[bi].index = -1;
+    }
+  }
+#endif
+}
+
+// Centred TF32 features of each slot's site, its extra slots (hi, hi, lo of u) and its constant
+// na; padding slots get zeros and an empty window. The sums are taken by one thread in a fixed
+// order so that the ranking, and hence the kept candidates, are the same on every run.
+__global__ void query_features(LevelData lv, SearchData sd, const std::int32_t* slot_query,
+                               std::uint32_t* feat, float* na, int4* slot_win) {
+#if defined(__CUDA_ARCH__) && __CUDA_ARCH__ >= 800
+  __shared__ float a[kMaxPart * 3];
+  __shared__ float mean[3];
+  const int slot = blockIdx.x, P = lv.patch, r = P / 2, n = P * P, d = 3 * n;
+  const int d8 = tc_d8(P), ka = tc_ka(P);
+  std::uint32_t* row = feat + static_cast<size_t>(slot) * ka;
+  const int qi = slot_query[slot];
+  if (qi < 0) {
+    for (int k = threadIdx.x; k < ka; k += blockDim.x) row[k] = 0u;
+    if (threadIdx.x == 0) {
+      na[slot] = 0.0f;
+      slot_win[slot] = make_int4(1, 1, 0, 0);
+    }
+    return;
+  }
+  const Query qr = sd.queries[qi];
+  const Site& s = qr.site;
+  // a' = output − level mean, the same shift as the exemplar's (SSD = ‖a' − b'‖² is unchanged).
+  for (int i = threadIdx.x; i < n; i += blockDim.x) {
+    const int dy = i / P, dx = i - dy * P;
+    const float* o = sd.out + (static_cast<size_t>(s.y - r + dy) * sd.ow + s.x - r + dx) * 3;
+    a[3 * i] = o[0] - lv.m0;
+    a[3 * i + 1] = o[1] - lv.m1;
+    a[3 * i + 2] = o[2] - lv.m2;
+  }
+  __syncthreads();
+  if (threadIdx.x == 0) {
+    float s0 = 0.0f, s1 = 0.0f, s2 = 0.0f, sq = 0.0f;
+    for (int i = 0; i < n; ++i) {
+      const float v0 = a[3 * i], v1 = a[3 * i + 1], v2 = a[3 * i + 2];
+      s0 += v0, s1 += v1, s2 += v2;
+      sq += v0 * v0 + v1 * v1 + v2 * v2;
+    }
+    const float inv = 1.0f / static_cast<float>(n);
+    mean[0] = s0 * inv, mean[1] = s1 * inv, mean[2] = s2 * inv;
+    const float fn = static_cast<float>(n);
+    const float cx = s.cx - lv.xc, cy = s.cy - lv.yc;
+    na[slot] = sq + sd.omega * (fn * (cx * cx + cy * cy) + s.spread);
+    const float u[5] = {fn * mean[0], fn * mean[1], fn * mean[2], sd.omega * fn * cx, sd.omega * fn * cy};
+    std::uint32_t* x = row + d8;
+    for (int j = 0; j < 5; ++j) {
+      const unsigned hi = tf32(u[j]);
+      x[j] = hi;
+      x[5 + j] = hi;
+      x[10 + j] = tf32(u[j] - __uint_as_float(hi));
+    }
+    x[15] = 0u;
+    slot_win[slot] = make_int4(qr.win.x0, qr.win.y0, qr.win.x1, qr.win.y1);
+  }
+  __syncthreads();
+  for (int k = threadIdx.x; k < d8; k += blockDim.x) row[k] = k < d ? tf32(a[k] - mean[k % 3]) : 0u;
+#endif
+}
+
+}  // namespace
+
+std::size_t tc_shared_bytes(int patch) {
+  return tc_layout(patch).total;
+}
+
+bool tc_compiled_for(int cc_major, int cc_minor) {
+  cudaFuncAttributes attr{};
+  if (cudaFuncGetAttributes(&attr, tc_search) != cudaSuccess) {
+    cudaGetLastError();
+    return false;
+  }
+  (void)cc_minor;
+  // The kernel body exists only in images built for 8.0+; the attributes say which image (or
+  // which PTX, when the driver compiled one at load time) the device runs.
+  return cc_major >= 8 && attr.binaryVersion >= 80 && attr.ptxVersion >= 80;
+}
+
+cudaError_t tc_configure(int patch) {
+  return cudaFuncSetAttribute(tc_search, cudaFuncAttributeMaxDynamicSharedMemorySize,
+                              static_cast<int>(tc_shared_bytes(patch)));
+}
+
+cudaError_t launch_query_features(const LevelData& lv, const SearchData& sd, const std::int32_t* slot_query,
+                                  int slots, std::uint32_t* feat, float* na, int4* slot_win,
+                                  cudaStream_t stream) {
+  if (slots <= 0) return cudaSuccess;
+  query_features<<<slots, 64, 0, stream>>>(lv, sd, slot_query, feat, na, slot_win);
+  return cudaGetLastError();
+}
+
+cudaError_t launch_tc_search(const LevelData& lv, const SearchData& sd, const std::uint32_t* feat,
+                             const float* na, const int4* slot_win, const int4* bbox, int tiles, int splits,
+                             TopEntry* part, cudaStream_t stream) {
+  if (tiles <= 0) return cudaSuccess;
+  TcArgs a{};
+  a.feat = feat;
+  a.na = na;
+  a.slot_win = slot_win;
+  a.bbox = bbox;
+  a.lv = lv;
+  a.counts = sd.counts;
+  const float n = static_cast<float>(lv.patch * lv.patch);
+  a.omega_n = sd.omega * n;
+  a.beta = sd.beta;
+  a.splits = splits;
+  a.part = part;
+  a.stop = sd.stop;
+  tc_search<<<dim3(tiles, splits), kThreads, tc_shared_bytes(lv.patch), stream>>>(a);
+  return cudaGetLastError();
+}
+
+}  // namespace retarget_cuda::detail

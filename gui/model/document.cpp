@@ -1,0 +1,71 @@
+// Document: session conversion and bookkeeping (see document.hpp).
+#include "document.hpp"
+
+#include <utility>
+
+namespace studio {
+
+DocumentParams Document::params() const {
+  return {target.width_px(), target.height_px(), method, backend, seed};
+}
+
+void Document::mark_saved() {
+  history.mark_saved();
+  saved_params = params();
+}
+
+JobKey Document::job_key() const {
+  return {target.width_px(), target.height_px(), method, backend, history.state_id(), seed};
+}
+
+std::filesystem::path Document::default_session_path() const {
+  return session_path ? *session_path : retarget::session_path_for(photo_path);
+}
+
+std::filesystem::path Document::default_export_path() const {
+  std::filesystem::path ext = photo_path.extension();
+  if (ext.empty()) ext = ".png";
+  return photo_path.parent_path() / (photo_path.stem().string() + "-retargeted" + ext.string());
+}
+
+Document make_document(std::filesystem::path photo_path, std::shared_ptr<const retarget::Photo> photo) {
+  Document doc;
+  doc.photo_path = std::move(photo_path);
+  doc.target.set_source(photo->pixels.width(), photo->pixels.height());
+  doc.photo = std::move(photo);
+  doc.mark_saved();
+  return doc;
+}
+
+retarget::Session to_session(const Document& doc) {
+  retarget::Session s;
+  s.photo = doc.photo_path;
+  s.strokes = doc.history.applied_copy();
+  // 0 means "unchanged" in a session; keep files minimal and stable when nothing is resized.
+  s.target_width = doc.target.width_px() == doc.photo_width() ? 0 : doc.target.width_px();
+  s.target_height = doc.target.height_px() == doc.photo_height() ? 0 : doc.target.height_px();
+  if (s.target_width != 0 || s.target_height != 0) {
+    s.target_width = doc.target.width_px();
+    s.target_height = doc.target.height_px();
+  }
+  s.method = retarget::to_string(doc.method);
+  s.backend = retarget::to_string(doc.backend);
+  s.seed = doc.seed;
+  return s;
+}
+
+void apply_session(Document& doc, const retarget::Session& s) {
+  // Parse first: a bad name throws before anything changed.
+  const retarget::ResizeMethod method = retarget::parse_resize_method(s.method);
+  const retarget::BackendChoice backend = retarget::parse_backend(s.backend);
+  doc.history.reset(s.strokes);
+  const int w = s.target_width > 0 ? s.target_width : doc.photo_width();
+  const int h = s.target_height > 0 ? s.target_height : doc.photo_height();
+  doc.target.set_pixels(w, h);
+  doc.method = method;
+  doc.backend = backend;
+  doc.seed = s.seed;
+  doc.mark_saved();
+}
+
+}  // namespace studio

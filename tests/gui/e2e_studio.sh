@@ -1,0 +1,124 @@
+#!/bin/bash
+# End-to-end test of retarget-studio: starts the real program under Xvfb on a copy of a sample
+# photo, paints one T-mask stroke with real pointer events, runs (R), saves the session (Ctrl+S),
+# exports (Ctrl+E, Enter), captures the screen, quits (Ctrl+Q), and checks what it saved and drew.
+#
+#   e2e_studio.sh STUDIO SAMPLE      (ctest runs it; exit 77 = skipped: tools missing)
+#
+# The run uses a small, fast job (the 500x281 sample, 80% width with the aspect lock, multiop) so
+# it finishes in seconds on a 2-core CI machine with llvmpipe.
+set -euo pipefail
+
+if [[ "${1:-}" != "--inner" ]]; then
+  studio=$1 sample=$2
+  for tool in xvfb-run xdotool import identify convert; do
+    command -v "$tool" >/dev/null || { echo "SKIP: $tool not installed"; exit 77; }
+  done
+  [[ -x "$studio" ]] || { echo "FAIL: $studio is not built"; exit 1; }
+  work=$(mktemp -d "${TMPDIR:-/tmp}/retarget-e2e.XXXXXX")
+  trap 'rm -rf "$work"' EXIT
+  cp "$sample" "$work/photo.jpg"
+  status=0
+  xvfb-run -a -s "-screen 0 1280x800x24" "$0" --inner "$studio" "$work" || status=$?
+  echo "e2e: ${SECONDS} s in total, Xvfb start-up included"
+  if [[ $status -ne 0 && -f "$work/studio.log" ]]; then echo "--- studio log"; cat "$work/studio.log"; fi
+  # E2E_ARTIFACTS=DIR keeps the screen capture, the session, the export and the log.
+  if [[ -n "${E2E_ARTIFACTS:-}" ]]; then mkdir -p "$E2E_ARTIFACTS" && cp "$work"/*.png "$work"/*.json "$work"/*.jpg "$work"/studio.log "$E2E_ARTIFACTS"/ 2>/dev/null || true; fi
+  exit $status
+fi
+
+# ---- inside Xvfb ------------------------------------------------------------------------------
+studio=$2 work=$3
+export XDG_CONFIG_HOME="$work/config"  # keep the user's recent-files list out of it
+fail() { echo "FAIL: $*"; exit 1; }
+t0=$(date +%s)
+elapsed() { echo $(( $(date +%s) - t0 )); }
+
+"$studio" "$work/photo.jpg" --width 80% --method multiop --window 1200x760 --stats >"$work/studio.log" 2>&1 &
+pid=$!
+trap 'kill $pid 2>/dev/null || true' EXIT
+
+wid=""
+for _ in $(seq 1 100); do
+  wid=$(xdotool search --name "Retarget Studio" 2>/dev/null | head -1 || true)
+  [[ -n "$wid" ]] && break
+  kill -0 $pid 2>/dev/null || fail "the program exited early"
+  sleep 0.2
+done
+[[ -n "$wid" ]] || fail "no window appeared"
+
+# Waits until the window title (which shows the engine's state) contains $1.
+wait_title() {
+  local want=$1 limit=$2
+  for _ in $(seq 1 $((limit * 5))); do
+    title=$(xdotool getwindowname "$wid" 2>/dev/null || true)
+    [[ "$title" == *"$want"* ]] && return 0
+    kill -0 $pid 2>/dev/null || fail "the program exited while waiting for \"$want\""
+    sleep 0.2
+  done
+  fail "title never showed \"$want\" (last: \"$title\")"
+}
+wait_file() {
+  for _ in $(seq 1 $(($2 * 5))); do [[ -s "$1" ]] && return 0; sleep 0.2; done
+  fail "$1 was not written"
+}
+
+wait_title "analysis ready" 120
+echo "e2e: analysis ready after $(elapsed) s"
+
+# The canvas lies between the 300-px tool panel and the 330-px engine panel; the photo is fitted
+# into its middle. Paint a horizontal stroke across the photo's centre with the default brush
+# (T-mask add), as a person would: press, move in steps, release.
+eval "$(xdotool getwindowgeometry --shell "$wid")"
+cx=$((300 + (WIDTH - 630) / 2)) cy=$((HEIGHT / 2))
+xdotool mousemove --window "$wid" $((cx - 120)) "$cy"
+sleep 0.3
+xdotool mousedown 1
+for dx in $(seq -110 10 120); do
+  xdotool mousemove --window "$wid" $((cx + dx)) $((cy + dx / 8))
+  sleep 0.03
+done
+sleep 0.2
+xdotool mouseup 1
+sleep 0.3
+
+xdotool key r
+wait_title "result ready" 120
+echo "e2e: result ready after $(elapsed) s"
+
+xdotool key ctrl+s
+wait_file "$work/photo.jpg.retarget.json" 20
+xdotool key ctrl+e
+sleep 0.5
+xdotool key Return
+wait_file "$work/photo-retargeted.jpg" 30
+echo "e2e: session saved and photo exported after $(elapsed) s"
+
+import -window root "$work/screen.png"
+xdotool key ctrl+q
+for _ in $(seq 1 50); do kill -0 $pid 2>/dev/null || break; sleep 0.2; done
+kill -0 $pid 2>/dev/null && fail "the program did not quit on Ctrl+Q"
+wait $pid || fail "the program exited with status $?"
+trap - EXIT
+
+# ---- checks -----------------------------------------------------------------------------------
+session="$work/photo.jpg.retarget.json"
+strokes=$(grep -c '"tool"' "$session" || true)
+[[ "$strokes" == 1 ]] || fail "the session holds $strokes strokes, expected 1: $(cat "$session")"
+grep -q '"tmask_add"' "$session" || fail "the stroke is not a T-mask brush stroke"
+points=$(tr -d ' \n' <"$session" | grep -o '"points":\[\[[^]]*\]\(,\[[^]]*\]\)*\]' | grep -o '\],\[' | wc -l)
+(( points >= 3 )) || fail "the stroke has only $((points + 1)) points"
+grep -q '"method": "multiop"' "$session" || fail "the session lost the method"
+grep -q '"width": 400' "$session" || fail "the session lost the target width"
+
+size=$(identify -format '%w %h' "$work/photo-retargeted.jpg")
+[[ "$size" == "400 225" ]] || fail "the export is $size, expected 400 225 (80% of 500x281)"
+
+colours=$(identify -format '%k' "$work/screen.png")
+(( colours > 2000 )) || fail "the screen has only $colours colours: blank?"
+# The canvas must show the photo, not a flat background: its middle region varies.
+stddev=$(convert "$work/screen.png" -crop 300x160+$((cx - 150))+$((cy - 80)) -colorspace Gray -format '%[fx:standard_deviation]' info:)
+awk -v s="$stddev" 'BEGIN { exit !(s > 0.03) }' || fail "the canvas looks flat (stddev $stddev)"
+
+grep '^stats:' "$work/studio.log" || true
+echo "e2e: OK ($strokes stroke, $((points + 1)) points, export $size, $colours colours, canvas stddev $stddev) in $(elapsed) s"

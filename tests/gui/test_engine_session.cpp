@@ -1,0 +1,144 @@
+// The editor's engine link without a window: jobs through a real PipelineWorker, stale
+// generations dropped, analysis-only jobs after a stroke, keys telling what is on display.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+#include "engine_session.hpp"
+#include "retarget/io.hpp"
+
+namespace {
+
+using studio::EngineSession;
+using studio::EngineStatus;
+using studio::JobKey;
+
+retarget::Photo small_sample() {
+  // The bundled sample, box-shrunk to 125x70 so a full run takes well under a second.
+  retarget::Photo p = retarget::load_photo(std::string(RETARGET_SAMPLES_DIR) + "/dandelions.jpg");
+  const int f = 4, w = p.pixels.width() / f, h = p.pixels.height() / f, c = p.pixels.channels();
+  retarget::Image out(w, h, c, retarget::SampleType::u8);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int k = 0; k < c; ++k) {
+        int sum = 0;
+        for (int dy = 0; dy < f; ++dy)
+          for (int dx = 0; dx < f; ++dx) sum += p.pixels.row<std::uint8_t>(y * f + dy)[(x * f + dx) * c + k];
+        out.row<std::uint8_t>(y)[x * c + k] = static_cast<std::uint8_t>(sum / (f * f));
+      }
+  p.pixels = std::move(out);
+  return p;
+}
+
+// Polls like the UI does, until the latest job is over (or a timeout).
+void wait_idle(EngineSession& s, std::chrono::seconds timeout = std::chrono::seconds(120)) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  do {
+    s.poll();
+    if (!s.busy()) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  } while (std::chrono::steady_clock::now() < end);
+  FAIL() << "the engine did not finish in time";
+}
+
+retarget::Stroke protect_stroke() {
+  retarget::Stroke s;
+  s.tool = retarget::StrokeTool::protect;
+  s.radius = 6;
+  s.points = {{20, 20}, {40, 30}};
+  return s;
+}
+
+TEST(EngineSession, AnalysisThenResultWithCurrentKeys) {
+  std::atomic<int> wakes{0};
+  const retarget::Photo photo = small_sample();
+  EngineSession s(std::make_unique<retarget::PipelineWorker>(photo, [&] { ++wakes; }));
+  JobKey key{100, photo.pixels.height(), retarget::ResizeMethod::multiop, retarget::BackendChoice::cpu, 0};
+
+  s.submit(key, {}, retarget::Stage::significance);
+  EXPECT_TRUE(s.busy());
+  wait_idle(s);
+  ASSERT_EQ(s.state().status, EngineStatus::finished) << s.state().error;
+  EXPECT_GT(wakes.load(), 0);  // the wake callback (glfwPostEmptyEvent in the editor) was called
+  ASSERT_TRUE(s.analysis_key());
+  EXPECT_TRUE(s.analysis_key()->same_analysis(key));
+  EXPECT_FALSE(s.result_key());  // analysis only
+  ASSERT_TRUE(s.state().results.tmask);
+  ASSERT_TRUE(s.state().results.significance);
+  EXPECT_EQ(s.state().results.significance->width(), photo.pixels.width());
+  EXPECT_TRUE(s.state().stats[static_cast<int>(retarget::Stage::significance)].valid);
+
+  s.submit(key, {}, retarget::Stage::merge);
+  wait_idle(s);
+  ASSERT_EQ(s.state().status, EngineStatus::finished) << s.state().error;
+  ASSERT_TRUE(s.result_key());
+  EXPECT_EQ(*s.result_key(), key);
+  ASSERT_TRUE(s.state().results.result);
+  EXPECT_EQ(s.state().results.result->width(), 100);
+  // The analysis was cached: the second job did not recompute the texture stage.
+  EXPECT_EQ(s.state().stats[static_cast<int>(retarget::Stage::texture)].runs, 1);
+
+  // A stroke: a new key; until its job finishes, what is displayed is out of date.
+  JobKey stroked = key;
+  stroked.strokes_id = 7;
+  s.submit(stroked, {protect_stroke()}, retarget::Stage::significance);
+  EXPECT_FALSE(s.analysis_key()->same_analysis(stroked));
+  wait_idle(s);
+  EXPECT_TRUE(s.analysis_key()->same_analysis(stroked));
+  EXPECT_FALSE(*s.result_key() == stroked);  // the result still is the unstroked one
+  // Protect and discard strokes leave the T-mask alone: only significance and after recompute.
+  EXPECT_EQ(s.state().stats[static_cast<int>(retarget::Stage::tmask)].runs, 1);
+  EXPECT_EQ(s.state().stats[static_cast<int>(retarget::Stage::significance)].runs, 2);
+}
+
+TEST(EngineSession, StaleGenerationsAreDropped) {
+  const retarget::Photo photo = small_sample();
+  EngineSession s(std::make_unique<retarget::PipelineWorker>(photo));
+  JobKey a{90, photo.pixels.height(), retarget::ResizeMethod::synthesis, retarget::BackendChoice::cpu, 0};
+  JobKey b = a;
+  b.method = retarget::ResizeMethod::seam;
+  const auto g1 = s.submit(a, {}, retarget::Stage::merge);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // let the first job start
+  const auto g2 = s.submit(b, {}, retarget::Stage::merge);
+  EXPECT_GT(g2, g1);
+  wait_idle(s);
+  ASSERT_EQ(s.state().status, EngineStatus::finished) << s.state().error;
+  EXPECT_EQ(s.state().generation, g2);
+  ASSERT_TRUE(s.result_key());
+  EXPECT_EQ(s.result_key()->method, retarget::ResizeMethod::seam);
+  EXPECT_GT(s.state().dropped_events, 0u);  // at least the first job's "cancelled"
+  EXPECT_TRUE(s.state().energies.empty());  // seam carving has no synthesis energies
+}
+
+TEST(EngineSession, CancelStopsAndReportsCancelled) {
+  const retarget::Photo photo = small_sample();
+  EngineSession s(std::make_unique<retarget::PipelineWorker>(photo));
+  JobKey a{80, photo.pixels.height(), retarget::ResizeMethod::synthesis, retarget::BackendChoice::cpu, 0};
+  s.submit(a, {}, retarget::Stage::merge);
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  s.cancel();
+  EXPECT_FALSE(s.busy());
+  const auto t0 = std::chrono::steady_clock::now();
+  wait_idle(s);
+  // The worker's events of this generation settle as cancelled (or finished, if it was quicker).
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  s.poll();
+  EXPECT_TRUE(s.state().status == EngineStatus::cancelled || s.state().status == EngineStatus::finished);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(2));
+}
+
+TEST(EngineSession, FailedJobCarriesTheEngineMessage) {
+  const retarget::Photo photo = small_sample();
+  EngineSession s(std::make_unique<retarget::PipelineWorker>(photo));
+  JobKey bad{photo.pixels.width() * 10, photo.pixels.height(), retarget::ResizeMethod::scale,
+             retarget::BackendChoice::cpu, 0};
+  s.submit(bad, {}, retarget::Stage::merge);
+  wait_idle(s);
+  EXPECT_EQ(s.state().status, EngineStatus::failed);
+  EXPECT_FALSE(s.state().error.empty());
+  EXPECT_FALSE(s.result_key());
+}
+
+}  // namespace
