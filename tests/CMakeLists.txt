@@ -1,8 +1,8 @@
-# Test suites (GoogleTest, one ctest entry per test case) and benchmarks.
+#Test suites(GoogleTest, one ctest entry per test case) and benchmarks.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Where tests find the bundled samples and, when present, the shared evaluation photos.
+#Where tests find the bundled samples and, when present, the shared evaluation photos.
 set(RETARGET_TEST_DEFINITIONS
     RETARGET_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     RETARGET_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/resources/samples"
@@ -24,6 +24,9 @@ target_compile_definitions(retarget_cli_tests PRIVATE ${RETARGET_TEST_DEFINITION
                                                       RETARGET_CLI_PATH="$<TARGET_FILE:retarget>")
 target_compile_options(retarget_cli_tests PRIVATE ${RETARGET_WARNINGS})
 add_dependencies(retarget_cli_tests retarget)
+if(RETARGET_CUDA_ENABLED)
+  target_compile_definitions(retarget_cli_tests PRIVATE RETARGET_HAVE_CUDA=1)
+endif()
 gtest_discover_tests(retarget_cli_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
 
 # CUDA backend: device probe, CPU-vs-CUDA parity, factory and fallback. Every GPU test skips

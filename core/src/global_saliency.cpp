@@ -360,7 +360,7 @@ Image global_saliency(const Image& photo, const Image& tmask, const GlobalSalien
   SlicOptions so = options.slic;
   if (method == GlobalMethod::manifold_ranking) {
     so.superpixels = options.ranking_superpixels;
-    const Superpixels sp = slic(photo, so);
+    const Superpixels sp = slic(photo, so, job);
     job.check_cancel();
     return manifold_ranking_saliency(photo, sp, options.ranking);
   }
@@ -370,7 +370,7 @@ Image global_saliency(const Image& photo, const Image& tmask, const GlobalSalien
   for (int m : options.hierarchy_superpixels) {
     job.check_cancel();
     so.superpixels = m;
-    layers.push_back(slic(photo, so));
+    layers.push_back(slic(photo, so, job));
     job.check_cancel();
   }
   std::vector<const Superpixels*> ptrs;

@@ -386,7 +386,7 @@ SuperpixelSet make_superpixel_set(const Image& photo, const std::vector<int>& co
   SuperpixelSet set;
   const double pixels = static_cast<double>(photo.width()) * photo.height();
   for (int m : counts) {
-    job.check_cancel();  // SLIC itself cannot be interrupted: check before each run
+    job.check_cancel();
     if (set.find(m)) continue;
     SlicOptions o = base;
     o.superpixels = m;
@@ -399,12 +399,12 @@ SuperpixelSet make_superpixel_set(const Image& photo, const std::vector<int>& co
            photo.height() / (2 * factor) >= 8)
       factor *= 2;
     if (factor == 1) {
-      set.segmentations.push_back(slic(photo, o));
+      set.segmentations.push_back(slic(photo, o, job));
     } else {
       const cv::Size small((photo.width() + factor / 2) / factor, (photo.height() + factor / 2) / factor);
       cv::Mat reduced;
       cv::resize(detail::as_mat(photo), reduced, small, 0.0, 0.0, cv::INTER_AREA);
-      Superpixels sp = slic(detail::to_image(reduced), o);
+      Superpixels sp = slic(detail::to_image(reduced), o, job);
       cv::Mat labels;
       cv::resize(detail::as_mat(sp.labels), labels, cv::Size(photo.width(), photo.height()), 0.0, 0.0,
                  cv::INTER_NEAREST);

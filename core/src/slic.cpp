@@ -297,7 +297,7 @@ int enforce_connectivity(const LabPlanes& lab, const std::vector<int>& in, int m
 
 }  // namespace
 
-Superpixels slic(const Image& image, const SlicOptions& options) {
+Superpixels slic(const Image& image, const SlicOptions& options, const JobControl& job) {
   if (image.empty()) throw Error(ErrorKind::usage, "slic: the image is empty");
   if (options.superpixels < 1 || options.superpixels > kMaxSuperpixels)
     throw Error(ErrorKind::usage, "slic: super-pixel count " + std::to_string(options.superpixels) +
@@ -336,6 +336,7 @@ Superpixels slic(const Image& image, const SlicOptions& options) {
   // Row bands for the assignment; the result does not depend on how many there are.
   const int bands = std::clamp(h / 32, 1, 16);
   for (int it = 0; it < options.iterations; ++it) {
+    job.check_cancel();
     cv::parallel_for_(cv::Range(0, bands), [&](const cv::Range& r) {
       for (int b = r.start; b < r.end; ++b)
         assign_rows(lab, centers, step, spatial_w, b * h / bands, (b + 1) * h / bands, labels, dist);

@@ -546,7 +546,7 @@ TextureMaps detect_texture(const Image& photo, const TextureOptions& o, const Jo
   progress(0.3);
 
   t = Clock::now();
-  out.superpixels = slic(small, {.superpixels = o.superpixels, .compactness = o.compactness});
+  out.superpixels = slic(small, {.superpixels = o.superpixels, .compactness = o.compactness}, job);
   out.ms.slic = ms_since(t);
   progress(0.55);
 

@@ -36,6 +36,12 @@ void EnginePanel::draw(const PanelContext& ctx) {
   }
   if (s.status == EngineStatus::failed) ImGui::TextColored(ImVec4(1, 0.45f, 0.4f, 1), "%s", s.error.c_str());
   if (!s.note.empty()) ImGui::TextWrapped("%s", s.note.c_str());
+  if (!s.results.backend.empty()) {
+    const retarget::BackendReport& b = s.results.backend_report;
+    ImGui::TextDisabled("Synthesis backend: %s%s%s", s.results.backend.c_str(),
+                        b.device.empty() ? "" : " on ", b.device.c_str());
+    if (!b.notice.empty()) ImGui::TextWrapped("%s", b.notice.c_str());
+  }
 
   section("Live synthesis");
   if (s.preview.image) {

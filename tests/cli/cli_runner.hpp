@@ -22,6 +22,7 @@ namespace cli_test {
 struct RunResult {
   int exit_code = -1;  // -1 when killed by a signal
   std::string err;     // everything written to stderr
+  std::string out;     // everything written to stdout
   double seconds = 0;
 };
 
@@ -39,7 +40,10 @@ inline RunResult run(const std::vector<std::string>& args, int interrupt_after_m
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
                                    0644);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  const std::filesystem::path out_path =
+      std::filesystem::temp_directory_path() / ("retarget_cli_out_" + std::to_string(getpid()) + ".txt");
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                   0644);
   const auto start = std::chrono::steady_clock::now();
   pid_t pid = 0;
   RunResult result;
@@ -53,11 +57,15 @@ inline RunResult run(const std::vector<std::string>& args, int interrupt_after_m
   waitpid(pid, &status, 0);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (WIFEXITED(status)) result.exit_code = WEXITSTATUS(status);
-  std::ifstream in(err_path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  result.err = ss.str();
-  std::filesystem::remove(err_path);
+  auto slurp = [](const std::filesystem::path& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    std::filesystem::remove(p);
+    return ss.str();
+  };
+  result.err = slurp(err_path);
+  result.out = slurp(out_path);
   return result;
 }
 

@@ -162,6 +162,65 @@ TEST_F(CliTest, WritesPlanReportAndDumps) {
   EXPECT_LT(retarget::load_photo(path("dump") / "level1.png").pixels.width(), 300);
 }
 
+TEST_F(CliTest, BackendChoiceAndSeed) {
+  // A small photo keeps the three syntheses short.
+  const std::string small = path("small.png").string();
+  ASSERT_EQ(run({(kSamples / "coffee.jpg").string(), "-o", small, "--width", "160", "--height", "107",
+                 "--method", "scale", "-q"})
+                .exit_code,
+            0);
+  const bool gpu = run({"--version"}).out.find("CUDA device:") != std::string::npos;
+  auto report_of = [&](const std::string& name) { return nlohmann::json::parse(read_file(path(name))); };
+
+  // cpu: the CPU backend, no notice.
+  auto r = run({small, "-o", path("cpu.png").string(), "--width", "50%", "--backend", "cpu", "--report",
+                path("cpu.json").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(report_of("cpu.json")["backend"], "cpu");
+  EXPECT_EQ(report_of("cpu.json")["seed"], 1);
+  EXPECT_EQ(r.err.find("using the CPU"), std::string::npos) << r.err;
+
+  // auto: CUDA where a device is usable, else the CPU with one line that says why.
+  r = run({small, "-o", path("auto.png").string(), "--width", "50%", "--backend", "auto", "--report",
+           path("auto.json").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto automatic = report_of("auto.json");
+  if (gpu) {
+    EXPECT_EQ(automatic["backend"], "cuda");
+    EXPECT_FALSE(automatic["backend_device"].get<std::string>().empty());
+    EXPECT_EQ(automatic["backend_levels"].size(), automatic["synthesis_levels"].size());
+  } else {
+    EXPECT_EQ(automatic["backend"], "cpu");
+#ifdef RETARGET_HAVE_CUDA
+    const auto first = r.err.find("using the CPU");
+    EXPECT_NE(first, std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("using the CPU", first + 1), std::string::npos) << "said more than once: " << r.err;
+#endif
+  }
+
+  // cuda: runs on a GPU; without one a usage error that says why, and no file.
+  r = run({small, "-o", path("cuda.png").string(), "--width", "50%", "--backend", "cuda", "-q"});
+  if (gpu) {
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+  } else {
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_EQ(cli_test::line_count(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find("CUDA"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(path("cuda.png")));
+  }
+
+  // The same seed gives the same bytes; the report records it.
+  r = run({small, "-o", path("seed7a.png").string(), "--width", "50%", "--backend", "cpu", "--seed", "7",
+           "--report", path("seed7.json").string(), "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run(
+      {small, "-o", path("seed7b.png").string(), "--width", "50%", "--backend", "cpu", "--seed", "7", "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_file(path("seed7a.png")), read_file(path("seed7b.png")));
+  EXPECT_EQ(report_of("seed7.json")["seed"], 7);
+  EXPECT_EQ(run({small, "-o", path("bad.png").string(), "--seed", "0", "-q"}).exit_code, 2);
+}
+
 TEST_F(CliTest, IccAndExifSurviveARetarget) {
   retarget::Photo in = retarget::load_photo(kSamples / "coffee.jpg");
   in.icc = real_icc();

@@ -3,10 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <opencv2/core.hpp>
 #include <random>
+#include <stop_token>
+#include <thread>
 #include <vector>
 
 #include "retarget/error.hpp"
@@ -188,6 +192,36 @@ TEST(Slic, RejectsBadArguments) {
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), ErrorKind::usage);
   }
+}
+
+TEST(Slic, StopsWithinAnIteration) {
+  // A 2048x1365 photo takes ~0.1-0.3 s per k-means iteration on the 2-core machine; a stop requested
+  // before the call ends it at once, one requested during it within about an iteration.
+  const Image image = synthetic_photo(2048, 1365, 3);
+  std::stop_source stopped;
+  stopped.request_stop();
+  EXPECT_THROW(slic(image, {}, JobControl{stopped.get_token(), {}}), Error);
+
+  std::stop_source stop;
+  std::chrono::steady_clock::time_point stopped_at;
+  std::jthread canceller([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    stopped_at = std::chrono::steady_clock::now();
+    stop.request_stop();
+  });
+  bool cancelled = false;
+  try {
+    slic(image, {.superpixels = 1000, .compactness = 10.0f, .iterations = 1000},
+         JobControl{stop.get_token(), {}});
+  } catch (const Error& e) {
+    cancelled = e.kind() == ErrorKind::cancelled;
+  }
+  const auto returned_at = std::chrono::steady_clock::now();
+  canceller.join();
+  EXPECT_TRUE(cancelled);
+  const double latency = std::chrono::duration<double, std::milli>(returned_at - stopped_at).count();
+  EXPECT_LT(latency, 1000.0);  // an iteration, with room for a loaded machine; 1000 would take minutes
+  std::printf("slic stop latency %.1f ms\n", latency);
 }
 
 }  // namespace

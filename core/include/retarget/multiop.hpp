@@ -10,9 +10,13 @@
 // D_dcd is the distance of dominant-colour percentages (a k-means palette in CIELAB of
 // `dominant_colours` colours; 0..sqrt(2)). Removing an unimportant region that covers a fraction b
 // of the image changes the percentages by about (1 - b) per unit of width removed, while scaling
-// costs scale_distortion * energy_weight per unit: with the defaults F-MultiOp therefore crops or
-// carves a flat region only when it covers more than about half of the image, and otherwise
-// prefers scaling. Raise energy_weight to favour content-aware removal.
+// costs scale_distortion * energy_weight per unit: with energy_weight = 1 F-MultiOp would crop or
+// carve a flat region only when it covers more than about half of the image and otherwise scale
+// (it chose pure scaling on all six photos we tried). The default of 8 was chosen on photos of
+// ../shared/data (dandelions, chelsea, meadow, dogs, squirrel, stream at 50% width): there it
+// carves 30-150 seams through low-significance texture and lowers both the coherence and the
+// completeness distances of the result (similarity.hpp) on every photo against energy_weight = 1;
+// 16 chose the same plans on five of the six.
 // The search splits each axis' change between the operators on a grid of search_steps steps
 // (width first, then height on the result; see multiop.cpp), then builds the plan at full
 // resolution: crop window, seams found on the full-resolution image, one final ScaleOp.
@@ -31,7 +35,7 @@ struct MultiOpOptions {
   SeamOptions seams;
   int search_steps = 8;           // the amounts are searched in steps of 1/search_steps of the change
   int search_max_side = 256;      // the search evaluates candidates on a copy at most this large
-  double energy_weight = 1.0;     // weight of the significance term against the colour term
+  double energy_weight = 8.0;     // weight of the significance term against the colour term
   double scale_distortion = 0.5;  // significance lost per pixel of scaling, relative to removal
   int dominant_colours = 8;       // size of the dominant colour descriptor's palette
 };

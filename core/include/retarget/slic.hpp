@@ -3,6 +3,7 @@
 #pragma once
 
 #include "retarget/image.hpp"
+#include "retarget/progress.hpp"
 
 namespace retarget {
 
@@ -18,7 +19,7 @@ struct Superpixels {
 };
 
 // Deterministic SLIC on a photo (grey or colour, any sample type). Throws Error(usage) for an empty
-// image or M < 1.
-Superpixels slic(const Image& image, const SlicOptions& options = {});
+// image or M < 1, Error(cancelled) when job.stop is triggered (checked every iteration).
+Superpixels slic(const Image& image, const SlicOptions& options = {}, const JobControl& job = {});
 
 }  // namespace retarget
