@@ -173,14 +173,15 @@ int main(int argc, char** argv) {
       retarget::cli::run_analyze(analyze_opt, job);
       return 0;
     }
-    if (*eval) return retarget::cli::run_eval(eval_opt, retarget::cpu_only_backends(), job);
+#ifdef RETARGET_HAVE_CUDA
+    const retarget::BackendFactory backends = retarget_cuda::backend_factory();
+#else
+    const retarget::BackendFactory backends = retarget::cpu_only_backends();
+#endif
+    if (*eval) return retarget::cli::run_eval(eval_opt, backends, job);
     if (!width.empty()) opt.width = retarget::cli::parse_size(width, "width");
     if (!height.empty()) opt.height = retarget::cli::parse_size(height, "height");
-#ifdef RETARGET_HAVE_CUDA
-    retarget::cli::run_retarget(opt, retarget_cuda::backend_factory(), job);
-#else
-    retarget::cli::run_retarget(opt, retarget::cpu_only_backends(), job);
-#endif
+    retarget::cli::run_retarget(opt, backends, job);
     return 0;
   } catch (const retarget::Error& e) {
     if (e.kind() == retarget::ErrorKind::cancelled || signals.interrupted()) {

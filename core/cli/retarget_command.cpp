@@ -264,6 +264,7 @@ void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, co
                             {"energies", l.energy},
                             {"max_reuse", l.max_reuse},
                             {"omega", l.omega},
+                            {"refinement", l.refinement},
                             {"iteration_ms", l.iteration_ms},
                             {"ms", round3(l.ms)}});
       nlohmann::json report = {

@@ -17,6 +17,11 @@ SynthesisOptions band_synthesis_options() {
   o.max_iterations = {4};
   o.window_fraction = {0.2f};  // the finest level's schedule: full first search, then 20 %
   o.whole_image_threshold = 2.0f;
+  // exhaustive_max_side keeps its default: a 2048-px photo's band would otherwise search the whole
+  // 2048-px original for every band site (see merge.hpp). The band is thin, so wide refinement
+  // windows cost little and win back much of what the exhaustive search finds.
+  o.refine_radius = 64;
+  o.refine_iterations = 4;
   return o;
 }
 

@@ -395,6 +395,12 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       break;
     }
     case Stage::merge: {
+      // Under the whole-image rule every pixel was synthesized, so there is no seam between
+      // synthesized and kept pixels for the merge (paper 3.6) to hide.
+      if (results_.synthesis && results_.synthesis->whole_image) {
+        results_.result = share(to_photo_layout(*results_.before_merge, *results_.initial));
+        break;
+      }
       MergeInput in{photo_f32_, *results_.before_merge, *results_.tmask_out, *results_.backward_map};
       MergeResult r = merge(in, options_.merge, backend_instance(), job, {});
       results_.result = share(to_photo_layout(r.output, *results_.initial));

@@ -1,7 +1,9 @@
 // Content-aware synthesis (paper 3.5): input checks, the pyramid, and the EM loop of Kwatra et al.
 // 2005 with the metric equ:nmetric, shared by every backend. The backend does the M-step search and
 // the E-step average; everything that decides what is searched (sites, windows, counts, weights)
-// and everything that is reported (energies, displacements) is computed here, once.
+// and everything that is reported (energies, displacements) is computed here, once. Photos larger
+// than exhaustive_max_side get refinement levels with local windows on top of the paper's pyramid,
+// through the same loop and the same backend calls.
 //
 // Memory: full-resolution inputs are used in place, not copied (a fresh 8 MB buffer costs tens of
 // milliseconds in page faults, time in which a stop request would go unnoticed).
@@ -113,7 +115,7 @@ ImageView byte_view(std::vector<std::uint8_t>& bytes, int w, int h) {
 // One pyramid level of every input. The images point at the inputs at full resolution and at the
 // level's own downsampled copies below it.
 struct Level {
-  int index = 0;  // into the options' per-level vectors
+  int index = 0;  // into the options' per-level vectors; options.levels + j at refinement level j
   int ew = 0, eh = 0, w = 0, h = 0;
   const Image* exemplar = nullptr;  // RGB f32
   const Image* initial = nullptr;   // RGB f32
@@ -210,9 +212,11 @@ struct Coarse {
 // where a fine site's centre falls, shifted by that offset inside its patch, scaled to the finer
 // exemplar and clamped into the site's full window. Sites no coarse site reaches take the exemplar
 // patch at their BackwardMap coordinate.
-std::vector<std::int32_t> upsample(const Coarse& c, const Sites& fine, const Level& lv, int r, int spacing) {
+std::vector<std::int32_t> upsample(const Coarse& c, const Sites& fine, const Level& lv, int r, int spacing,
+                                   const JobControl& job) {
   std::vector<std::int32_t> out(fine.list.size());
   for (std::size_t i = 0; i < fine.list.size(); ++i) {
+    if ((i & 8191) == 0) job.check_cancel();
     const PatchSite& f = fine.list[i];
     const double pcx = (f.x + 0.5) * c.width / lv.w - 0.5, pcy = (f.y + 0.5) * c.height / lv.h - 0.5;
     const int cx = std::clamp(static_cast<int>(std::lround(pcx)), 0, c.width - 1);
@@ -262,6 +266,13 @@ SearchWindow window_around(const SearchWindow& full, int mx, int my, float f, in
   w.x1 = w.x0 + ww - 1;
   w.y1 = w.y0 + wh - 1;
   return w;
+}
+
+// The centres within `radius` of the match (both axes) that lie in the site's full window; the
+// match itself always does, so the M-step of a refinement level never raises equ:energy.
+SearchWindow window_local(const SearchWindow& full, int mx, int my, int radius) {
+  return {std::max(full.x0, mx - radius), std::max(full.y0, my - radius), std::min(full.x1, mx + radius),
+          std::min(full.y1, my + radius)};
 }
 
 // M(Z_p; Z_q) / μ of equ:nmetric for the current output, in double: the energy every backend
@@ -328,6 +339,15 @@ void validate(const SynthesisOptions& o) {
   if (!(o.tolerance >= 0.0)) usage("synthesis tolerance " + std::to_string(o.tolerance) + " must be >= 0");
   if (!(o.whole_image_threshold >= 0.0f))
     usage("synthesis whole_image_threshold " + std::to_string(o.whole_image_threshold) + " must be >= 0");
+  if (o.exhaustive_max_side < 16)
+    usage("synthesis exhaustive_max_side " + std::to_string(o.exhaustive_max_side) + " must be >= 16");
+  if (o.refine_iterations < 1 || o.refine_iterations > 1000)
+    usage("synthesis refine_iterations " + std::to_string(o.refine_iterations) + " is out of range 1..1000");
+  if (o.refine_radius < 1 || o.refine_radius > 256)
+    usage("synthesis refine_radius " + std::to_string(o.refine_radius) + " is out of range 1..256");
+  if (!(o.refine_omega < 1e30f))
+    usage("synthesis refine_omega " + std::to_string(o.refine_omega) +
+          " is out of range (negative: the finest level's omega, else 0..1e30)");
 }
 
 SynthesisResult synthesize(const SynthesisInput& input, const SynthesisOptions& options,
@@ -387,24 +407,33 @@ SynthesisResult synthesize(const SynthesisInput& input, const SynthesisOptions& 
     }
   }
 
-  // Levels whose exemplar would be under two patches on a side are dropped from the coarse end;
-  // the per-level options are then read from their fine end.
   auto level_size = [](int n, int shift) {
     return std::max(1, static_cast<int>(std::lround(std::ldexp(static_cast<double>(n), -shift))));
   };
+  // Refinement levels: halvings of the photo until the exemplar's larger side is at most
+  // exhaustive_max_side (none for the paper's sizes), but never below two patches on a side.
+  int refine = 0;
+  while (std::max(level_size(ew, refine), level_size(eh, refine)) > options.exhaustive_max_side &&
+         std::min(level_size(ew, refine + 1), level_size(eh, refine + 1)) >= 2 * options.patch_size)
+    ++refine;
+  // Levels whose exemplar would be under two patches on a side are dropped from the coarse end;
+  // the per-level options are then read from their fine end.
   int levels = options.levels;
-  while (levels > 1 &&
-         std::min(level_size(ew, levels - 1), level_size(eh, levels - 1)) < 2 * options.patch_size)
+  while (levels > 1 && std::min(level_size(ew, refine + levels - 1), level_size(eh, refine + levels - 1)) <
+                           2 * options.patch_size)
     --levels;
+  const int total = levels + refine;
+  const float refine_omega = options.refine_omega >= 0.0f ? options.refine_omega : options.omega.back();
 
   const int r = options.patch_size / 2;
   const float norm = 1.0f / static_cast<float>(std::max(ew, eh));  // normalized coordinates
   Image previous_output;
   Coarse coarse;
-  for (int l = 0; l < levels; ++l) {
+  for (int l = 0; l < total; ++l) {
     const auto level_start = Clock::now();
     job.check_cancel();
-    const int shift = levels - 1 - l;
+    const int shift = total - 1 - l;
+    const bool refining = l >= levels;
     Level lv;
     lv.index = options.levels - levels + l;
     lv.ew = level_size(ew, shift);
@@ -443,10 +472,11 @@ SynthesisResult synthesize(const SynthesisInput& input, const SynthesisOptions& 
     report.exemplar_width = lv.ew;
     report.exemplar_height = lv.eh;
     report.sites = static_cast<int>(ns);
-    report.omega = options.omega[lv.index];
+    report.refinement = refining;
+    report.omega = refining ? refine_omega : options.omega[lv.index];
     const float omega = report.omega, beta = options.beta;
-    const float fraction = options.window_fraction[lv.index];
-    const int max_it = options.max_iterations[lv.index];
+    const float fraction = refining ? 0.0f : options.window_fraction[lv.index];
+    const int max_it = refining ? options.refine_iterations : options.max_iterations[lv.index];
     std::vector<Match> level_matches;
 
     if (ns > 0) {
@@ -479,9 +509,11 @@ SynthesisResult synthesize(const SynthesisInput& input, const SynthesisOptions& 
 
       // The starting estimate of a finer level, on T' pixels only.
       if (!previous_output.empty()) {
-        if (options.upsample_matches && !coarse.matches.empty()) {
-          // The upsampled matches also seed the first (full) search: a tight bound from the start.
-          prev = upsample(coarse, sites, lv, r, options.spacing);
+        const bool from_matches = options.upsample_matches && !coarse.matches.empty();
+        // The upsampled matches also seed the first (full) search: a tight bound from the start.
+        // A refinement level needs them either way: its windows are centred on them.
+        if (from_matches || refining) prev = upsample(coarse, sites, lv, r, options.spacing, job);
+        if (from_matches) {
           std::vector<Match> seeded(ns);
           for (std::size_t i = 0; i < ns; ++i) seeded[i].index = prev[i];
           backend.vote(vote_request(seeded), job);
@@ -507,10 +539,15 @@ SynthesisResult synthesize(const SynthesisInput& input, const SynthesisOptions& 
       for (int k = 0; k < max_it; ++k) {
         job.check_cancel();
         const auto iteration_start = Clock::now();
-        for (std::size_t i = 0; i < ns; ++i)
-          windows[i] = (k == 0 || fraction >= 1.0f) ? sites.full[i]
-                                                    : window_around(sites.full[i], prev[i] % lv.ew,
-                                                                    prev[i] / lv.ew, fraction, lv.ew, lv.eh);
+        for (std::size_t i = 0; i < ns; ++i) {
+          const int mx = prev[i] % lv.ew, my = prev[i] / lv.ew;
+          if (refining)
+            windows[i] = window_local(sites.full[i], mx, my, options.refine_radius);
+          else if (k == 0 || fraction >= 1.0f)
+            windows[i] = sites.full[i];
+          else
+            windows[i] = window_around(sites.full[i], mx, my, fraction, lv.ew, lv.eh);
+        }
         // The M-step, group after group. t_q = how many sites use exemplar patch q now; a site's
         // own current use is not counted against it (else every used patch would be abandoned
         // at the next step). μ_p, the weight of site p in equ:energy and in the E-step, is the
@@ -590,8 +627,9 @@ SynthesisResult synthesize(const SynthesisInput& input, const SynthesisOptions& 
             std::chrono::duration<double, std::milli>(Clock::now() - iteration_start).count());
 
         job.report({"synthesis", lv.index, k, energy,
-                    (l + static_cast<double>(k + 1) / max_it) / static_cast<double>(levels)});
-        if (preview) preview({lv.index, options.levels, k, energy, std::make_shared<const Image>(out)});
+                    (l + static_cast<double>(k + 1) / max_it) / static_cast<double>(total)});
+        if (preview)
+          preview({lv.index, options.levels + refine, k, energy, std::make_shared<const Image>(out)});
         if (k > 0) {
           const double before = report.energy[k - 1];
           if (changed == 0 || std::abs(energy - before) <= options.tolerance * before) {

@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # The whole `retarget` pipeline on the GPU machine, CUDA against CPU, per stage, from --report.
-#   cuda/bench/pipeline_on_gpu.sh RETARGET_BINARY OUT_DIR PHOTO...
+#   [BACKENDS="cuda cpu"] cuda/bench/pipeline_on_gpu.sh RETARGET_BINARY OUT_DIR PHOTO...
 set -uo pipefail
 bin=$1 out=$2
 shift 2
 mkdir -p "$out"
 for photo in "$@"; do
   name=$(basename "${photo%.*}")
-  for backend in cuda cpu; do
+  for backend in ${BACKENDS:-cuda cpu}; do
     report="$out/${name}_${backend}.json"
     t0=$(date +%s%N)
     "$bin" "$photo" -o "$out/${name}_${backend}.png" --width 50% --backend "$backend" --report "$report" \

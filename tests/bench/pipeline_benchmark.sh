@@ -54,7 +54,7 @@ for img in "${images[@]}"; do
     "$(jq '.peak_rss_mib' "$work/report.json")" "$load"
   # Per level: output size, EM iterations, seconds, and the seconds of each iteration (the first
   # M-step of a level searches the whole exemplar, the later ones a window).
-  jq -r '"  synthesis levels: " + ([.synthesis_levels[] | "\(.width)x\(.height) \(.iterations) it \(.ms / 1000 * 100 | round / 100) s" + (if .iteration_ms then " [" + ([.iteration_ms[] | . / 1000 * 10 | round / 10 | tostring] | join(" ")) + "]" else "" end)] | join(", "))' \
+  jq -r '"  synthesis levels: " + ([.synthesis_levels[] | "\(.width)x\(.height) \(.iterations) it \(.ms / 1000 * 100 | round / 100) s" + (if .iteration_ms then " [" + ([.iteration_ms[] | . / 1000 * 100 | round / 100 | tostring] | join(" ")) + "]" else "" end)] | join(", "))' \
     "$work/report.json"
 done
 echo "load average after: $(cut -d' ' -f1-3 /proc/loadavg)"

@@ -127,6 +127,43 @@ TEST(Merge, OnlyTheBandChanges) {
   EXPECT_GT(changed, h * 4);
 }
 
+TEST(Merge, LargePhotoBandFollowsTheLargePhotoRule) {
+  // The band's one level runs at the working resolution (exhaustive_max_side 64: a 50x32 exemplar)
+  // and two refinement levels with local windows bring it to 200x128: the band's search never
+  // scans the whole full-resolution original. The seam is still fixed and only the band changes.
+  const int w = 200, h = 128;
+  const Image original = photo(w, h, 4);
+  const Image result = broken_result(original);
+  MergeOptions o;
+  o.synthesis.exhaustive_max_side = 64;
+  auto cpu = make_cpu_backend(2);
+  const MergeResult m = merge({original, result, right_half_mask(w, h), identity_map(w, h)}, o, *cpu);
+  ASSERT_EQ(m.synthesis.levels.size(), 3u);
+  const int widths[] = {50, 100, 200};
+  for (std::size_t l = 0; l < 3; ++l) {
+    EXPECT_EQ(m.synthesis.levels[l].exemplar_width, widths[l]);
+    EXPECT_EQ(m.synthesis.levels[l].refinement, l > 0);
+    EXPECT_GT(m.synthesis.levels[l].sites, 0) << "level " << l;
+  }
+  int changed = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const bool same = std::memcmp(m.output.row<float>(y) + 3 * x, result.row<float>(y) + 3 * x, 12) == 0;
+      if (m.band.row<std::uint8_t>(y)[x] == 0)
+        ASSERT_TRUE(same) << "pixel (" << x << ", " << y << ") outside the band changed";
+      else
+        changed += !same;
+    }
+  EXPECT_GT(changed, h * 4);
+  const double at_before = column_jump(result, w / 2 - 1), at_after = column_jump(m.output, w / 2 - 1);
+  const double before = largest_jump(result, w / 2 - 8, w / 2 + 8);
+  const double after = largest_jump(m.output, w / 2 - 8, w / 2 + 8);
+  std::printf("large-photo rule: jump across the boundary %.4f -> %.4f, largest near it %.4f -> %.4f\n",
+              at_before, at_after, before, after);
+  EXPECT_LT(at_after, 0.5 * at_before);
+  EXPECT_LT(after, 0.6 * before);
+}
+
 TEST(Merge, NoBoundaryLeavesTheResultAsItIs) {
   const int w = 48, h = 32;
   const Image original = photo(w, h, 3);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <thread>
 
@@ -151,4 +152,35 @@ TEST(PipelineWorker, DeliversResultsAndCancelsPromptly) {
       EXPECT_EQ(e.results.result->width(), 250);
     }
   EXPECT_TRUE(finished);
+}
+
+TEST(Pipeline, WholeImageSynthesisNeedsNoMerge) {
+  // 80% texture: the whole-image rule applies (> 70%), every pixel is synthesized, and the result is
+  // the synthesis itself although the T-mask has a boundary; with half the photo textured the merge
+  // re-synthesizes the band along it.
+  for (const bool whole : {true, false}) {
+    Pipeline p(small_sample());
+    retarget::PipelineEdits edits;
+    edits.tmask = retarget::Image(160, 90, 1, retarget::SampleType::u8);
+    for (int y = 0; y < 90; ++y)
+      for (int x = 0; x < 160; ++x) edits.tmask.row<std::uint8_t>(y)[x] = y >= (whole ? 18 : 45) ? 255 : 0;
+    p.set_edits(std::move(edits));
+    p.set_method(ResizeMethod::synthesis);
+    p.set_target(110, 90);
+    p.run({});
+    const auto& r = p.results();
+    ASSERT_TRUE(r.synthesis && r.result && r.before_merge);
+    EXPECT_EQ(r.synthesis->whole_image, whole);
+    // The result is in the photo's sample type (u8 here): compare with the synthesis rounded alike.
+    ASSERT_EQ(r.result->type(), retarget::SampleType::u8);
+    const retarget::Image synthesized = retarget::convert(*r.before_merge, retarget::SampleType::u8);
+    int changed = 0;
+    for (int y = 0; y < 90; ++y)
+      for (int x = 0; x < 110 * 3; ++x)
+        changed += r.result->row<std::uint8_t>(y)[x] != synthesized.row<std::uint8_t>(y)[x];
+    if (whole)
+      EXPECT_EQ(changed, 0) << "the result is not the synthesis itself";
+    else
+      EXPECT_GT(changed, 100) << "the merge changed (almost) nothing";
+  }
 }

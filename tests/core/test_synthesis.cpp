@@ -1,10 +1,13 @@
 // Tests of the content-aware synthesis (paper 3.5): EM energy behaviour, what ω and β do, fixed
-// pixels, determinism, cancellation, and the CPU backend's search against a naive brute force.
+// pixels, determinism, cancellation, the large-photo path (the paper's pyramid on a working
+// resolution, then refinement levels with local searches), and the CPU backend's search against a
+// naive brute force.
 // Inputs are built in memory: a texture, its scaled copy as the "initial result" and the scaling's
 // BackwardMap, so the tests do not depend on F-MultiOp.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -13,6 +16,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "cv_bridge.hpp"
@@ -284,9 +288,12 @@ TEST(Synthesis, SeedChoosesTheSynthesis) {
 }
 
 TEST(Synthesis, CancellationReturnsWithin100ms) {
-  // A 1024-px photo-sized job, stopped from another thread at several moments.
+  // A 1024-px photo-sized job on the paper's path (exhaustive searches over the whole 1024-px
+  // exemplar), stopped from another thread at several moments.
   const Image ex = blob_texture(1024, 683, 10);
   const SynthesisInput in = scaled_input(ex, {}, 700, 683);
+  SynthesisOptions o;
+  o.exhaustive_max_side = 1024;
   auto cpu = make_cpu_backend(2);
   for (int after_ms : {50, 400, 1500}) {
     std::stop_source stop;
@@ -299,7 +306,7 @@ TEST(Synthesis, CancellationReturnsWithin100ms) {
     });
     bool cancelled = false;
     try {
-      synthesize(in, {}, *cpu, job);
+      synthesize(in, o, *cpu, job);
     } catch (const Error& e) {
       cancelled = e.kind() == ErrorKind::cancelled;
     }
@@ -408,8 +415,243 @@ TEST(Synthesis, RejectsBadInputWithUsageErrors) {
   o = {};
   o.window_fraction = {1.0f, 0.0f, 0.2f};
   expect_usage(good, o);
+  o = {};
+  o.exhaustive_max_side = 8;
+  expect_usage(good, o);
+  o = {};
+  o.refine_radius = 0;
+  expect_usage(good, o);
+  o = {};
+  o.refine_iterations = 0;
+  expect_usage(good, o);
+  o = {};
+  o.refine_omega = std::numeric_limits<float>::quiet_NaN();
+  expect_usage(good, o);
   bad = scaled_input(blob_texture(6, 6, 1), {}, 5, 5);  // smaller than a patch
   expect_usage(bad, {});
+}
+
+// ---- large photos: the paper's pyramid at a working resolution, then local refinement levels ----
+
+// The CPU backend, recording what synthesize() asks of it: per level the exemplar size, per
+// M-step call the largest and the whole window area, and whether every window holds the previous
+// match and lies within `local` pixels of it.
+class RecordingBackend final : public SynthesisBackend {
+ public:
+  struct Call {
+    std::size_t sites = 0;
+    long long max_area = 0;
+    bool previous_inside = true;  // every window holds its site's previous match (where given)
+    int max_reach = 0;            // largest distance (either axis) of a window edge from the previous match
+    bool all_previous = true;     // every site had a previous match
+  };
+  struct Level {
+    int ew = 0, eh = 0;
+    std::vector<Call> calls;
+  };
+  std::vector<Level> levels;
+
+  const char* name() const override { return "recording"; }
+  void begin_level(const ExemplarLevel& ex, const JobControl& job) override {
+    levels.push_back({ex.colour.width, ex.colour.height, {}});
+    cpu_->begin_level(ex, job);
+  }
+  void nearest_neighbours(const SearchRequest& rq, std::span<Match> matches, const JobControl& job) override {
+    Call c;
+    c.sites = rq.sites.size();
+    const int ew = levels.back().ew;
+    for (std::size_t i = 0; i < rq.sites.size(); ++i) {
+      const SearchWindow& w = rq.windows[i];
+      c.max_area = std::max(c.max_area, static_cast<long long>(w.x1 - w.x0 + 1) * (w.y1 - w.y0 + 1));
+      const std::int32_t q = rq.previous[i];
+      if (q < 0) {
+        c.all_previous = false;
+        continue;
+      }
+      const int qx = q % ew, qy = q / ew;
+      c.previous_inside = c.previous_inside && qx >= w.x0 && qx <= w.x1 && qy >= w.y0 && qy <= w.y1;
+      c.max_reach = std::max({c.max_reach, qx - w.x0, w.x1 - qx, qy - w.y0, w.y1 - qy});
+    }
+    levels.back().calls.push_back(c);
+    cpu_->nearest_neighbours(rq, matches, job);
+  }
+  void vote(const VoteRequest& rq, const JobControl& job) override { cpu_->vote(rq, job); }
+
+ private:
+  std::unique_ptr<SynthesisBackend> cpu_ = make_cpu_backend(2);
+};
+
+TEST(Synthesis, ExemplarWithinExhaustiveMaxSideKeepsThePaperPath) {
+  // A 120x80 exemplar: exhaustive_max_side = its larger side (or more) changes nothing, bit for bit,
+  // and the recorded searches are the paper's: three levels, each starting with whole-exemplar
+  // windows. One pixel less adds a refinement level.
+  const Image ex = blob_texture(120, 80, 21);
+  const SynthesisInput in = scaled_input(ex, lower_mask(120, 80, 0.4), 80, 80);
+  RecordingBackend rec;
+  const SynthesisResult paper = synthesize(in, {}, rec);  // default 512
+  ASSERT_EQ(paper.levels.size(), 3u);
+  ASSERT_EQ(rec.levels.size(), 3u);
+  for (std::size_t l = 0; l < 3; ++l) {
+    EXPECT_FALSE(paper.levels[l].refinement);
+    EXPECT_EQ(paper.levels[l].level, static_cast<int>(l));
+    const RecordingBackend::Level& lv = rec.levels[l];
+    EXPECT_EQ(lv.ew, 120 >> (2 - l));
+    ASSERT_FALSE(lv.calls.empty());
+    EXPECT_GE(lv.calls.front().max_area, static_cast<long long>(lv.ew - 6) * (lv.eh - 6)) << "level " << l;
+  }
+  for (int side : {120, 4096, 1 << 30}) {
+    SynthesisOptions o;
+    o.exhaustive_max_side = side;
+    auto cpu = make_cpu_backend(2);
+    const SynthesisResult r = synthesize(in, o, *cpu);
+    EXPECT_TRUE(same_bytes(r.output, paper.output)) << "exhaustive_max_side " << side;
+    ASSERT_EQ(r.levels.size(), paper.levels.size());
+    for (std::size_t l = 0; l < r.levels.size(); ++l) EXPECT_EQ(r.levels[l].energy, paper.levels[l].energy);
+  }
+  SynthesisOptions o;
+  o.exhaustive_max_side = 119;
+  auto cpu = make_cpu_backend(2);
+  const SynthesisResult r = synthesize(in, o, *cpu);
+  ASSERT_FALSE(r.levels.empty());
+  EXPECT_TRUE(r.levels.back().refinement);
+  EXPECT_EQ(r.levels.back().exemplar_width, 120);
+  EXPECT_EQ(r.levels.end()[-2].exemplar_width, 60);
+}
+
+TEST(Synthesis, LargePhotoRefinesTheWorkingResolutionWithLocalSearches) {
+  // 240x160 with exhaustive_max_side 64: the paper's levels run on a 60x40 working exemplar (its
+  // 15x10 coarsest level is under two patches and dropped), then refinement levels at 120x80 and
+  // 240x160 search only windows of ±refine_radius around each site's match.
+  const Image ex = blob_texture(240, 160, 22);
+  const SynthesisInput in = scaled_input(ex, lower_mask(240, 160, 0.4), 160, 160);
+  SynthesisOptions o;
+  o.exhaustive_max_side = 64;
+  o.refine_iterations = 4;
+  o.refine_radius = 5;
+  o.beta = 0.0f;
+  o.tolerance = 0.0;
+  RecordingBackend rec;
+  std::vector<Progress> progress;
+  std::vector<Preview> previews;
+  JobControl job;
+  job.on_progress = [&](const Progress& p) { progress.push_back(p); };
+  const SynthesisResult r = synthesize(in, o, rec, job, [&](const Preview& p) { previews.push_back(p); });
+
+  ASSERT_EQ(r.levels.size(), 4u);
+  ASSERT_EQ(rec.levels.size(), 4u);
+  const int ews[] = {30, 60, 120, 240}, ows[] = {20, 40, 80, 160};
+  for (std::size_t l = 0; l < 4; ++l) {
+    const LevelReport& lv = r.levels[l];
+    EXPECT_EQ(lv.level, static_cast<int>(l) + 1) << "the coarsest paper level is dropped";
+    EXPECT_EQ(lv.exemplar_width, ews[l]);
+    EXPECT_EQ(rec.levels[l].ew, ews[l]);
+    EXPECT_EQ(lv.width, ows[l]);
+    EXPECT_EQ(lv.height, ows[l]);
+    EXPECT_EQ(lv.refinement, l >= 2);
+    const auto& calls = rec.levels[l].calls;
+    ASSERT_FALSE(calls.empty());
+    if (!lv.refinement) {
+      // The paper's schedule: the first M-step searches the whole exemplar.
+      EXPECT_GE(calls.front().max_area,
+                static_cast<long long>(lv.exemplar_width - 6) * (lv.exemplar_height - 6));
+      continue;
+    }
+    EXPECT_FLOAT_EQ(lv.omega, o.omega.back());
+    EXPECT_LE(lv.iterations, o.refine_iterations);
+    for (const RecordingBackend::Call& c : calls) {
+      EXPECT_TRUE(c.all_previous) << "level " << l << ": the upsampled matches seed every site";
+      EXPECT_TRUE(c.previous_inside) << "level " << l;
+      EXPECT_LE(c.max_reach, o.refine_radius) << "level " << l;
+      EXPECT_LE(c.max_area, 11 * 11) << "level " << l;
+    }
+    // β = 0: both steps are exact minimizers over domains that hold the previous state.
+    ASSERT_GE(lv.energy.size(), 2u) << "level " << l;
+    for (std::size_t k = 1; k < lv.energy.size(); ++k)
+      EXPECT_LE(lv.energy[k], lv.energy[k - 1] * (1 + 1e-5)) << "level " << l << " iteration " << k;
+    EXPECT_GT(lv.changed.front(), 0) << "level " << l << ": the local search moved matches";
+  }
+  // The target size, and NT pixels kept bit for bit.
+  ASSERT_EQ(r.output.width(), 160);
+  ASSERT_EQ(r.output.height(), 160);
+  EXPECT_FALSE(r.whole_image);
+  int changed_t = 0;
+  for (int y = 0; y < 160; ++y)
+    for (int x = 0; x < 160; ++x) {
+      const float* a = r.output.row<float>(y) + 3 * x;
+      const float* b = in.initial.row<float>(y) + 3 * x;
+      if (in.initial_mask.row<std::uint8_t>(y)[x] == 0)
+        ASSERT_EQ(std::memcmp(a, b, 3 * sizeof(float)), 0) << "NT pixel (" << x << ", " << y << ") changed";
+      else
+        changed_t += std::memcmp(a, b, 3 * sizeof(float)) != 0;
+    }
+  EXPECT_GT(changed_t, 160 * 96 / 2);
+  // Progress and a Preview after every iteration, the refinement levels counted in `levels`.
+  std::size_t iterations = 0;
+  for (const LevelReport& lv : r.levels) iterations += static_cast<std::size_t>(lv.iterations);
+  ASSERT_EQ(progress.size(), iterations);
+  ASSERT_EQ(previews.size(), iterations);
+  for (std::size_t i = 0; i < previews.size(); ++i) {
+    EXPECT_EQ(previews[i].levels, 5);
+    EXPECT_EQ(previews[i].level, progress[i].level);
+    if (i > 0) {
+      EXPECT_GE(progress[i].fraction, progress[i - 1].fraction);
+    }
+  }
+  EXPECT_EQ(previews.back().level, 4);
+  EXPECT_LE(progress.back().fraction, 1.0);
+  EXPECT_TRUE(same_bytes(*previews.back().image, r.output));
+
+  // The same with the penalty and the default radius: refine_omega is used where given.
+  o.beta = 10.0f;
+  o.refine_radius = SynthesisOptions{}.refine_radius;
+  o.refine_omega = 0.3f;
+  auto cpu = make_cpu_backend(2);
+  const SynthesisResult p = synthesize(in, o, *cpu);
+  ASSERT_EQ(p.levels.size(), 4u);
+  EXPECT_FLOAT_EQ(p.levels.back().omega, 0.3f);
+  EXPECT_FLOAT_EQ(p.levels[1].omega, o.omega[2]);
+}
+
+TEST(Synthesis, CancellationReturnsWithin100msOnRefinementLevels) {
+  // A 1024-px job on the large-photo path (working exemplar 256 px, refinement at 512 and 1024),
+  // stopped a few milliseconds after the last working-resolution iteration (inside the setup of
+  // the first refinement level) and after each refinement level's first iteration (inside an
+  // M-step or the next level's setup at full resolution).
+  const Image ex = blob_texture(1024, 683, 23);
+  const SynthesisInput in = scaled_input(ex, {}, 700, 683);
+  SynthesisOptions o;
+  o.exhaustive_max_side = 256;
+  o.max_iterations = {1, 1, 1};
+  auto cpu = make_cpu_backend(2);
+  const std::pair<int, int> moments[] = {{2, 2}, {3, 30}, {4, 2}, {4, 30}};  // level, delay (ms)
+  for (const auto& [at_level, delay_ms] : moments) {
+    std::stop_source stop;
+    std::atomic<bool> reached{false};
+    JobControl job{stop.get_token(), [&](const Progress& p) {
+                     if (p.level == at_level) reached = true;
+                   }};
+    std::chrono::steady_clock::time_point stopped_at;
+    std::jthread canceller([&](std::stop_token self) {
+      while (!reached && !self.stop_requested()) std::this_thread::sleep_for(std::chrono::microseconds(200));
+      std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+      stopped_at = std::chrono::steady_clock::now();
+      stop.request_stop();
+    });
+    bool cancelled = false;
+    try {
+      synthesize(in, o, *cpu, job);
+    } catch (const Error& e) {
+      cancelled = e.kind() == ErrorKind::cancelled;
+    }
+    const auto returned_at = std::chrono::steady_clock::now();
+    canceller.request_stop();
+    canceller.join();
+    ASSERT_TRUE(cancelled) << "level " << at_level << " + " << delay_ms << " ms";
+    const double latency = std::chrono::duration<double, std::milli>(returned_at - stopped_at).count();
+    EXPECT_LT(latency, 100.0) << "level " << at_level << " + " << delay_ms << " ms";
+    std::printf("stop %d ms after level %d's first report: returned %.1f ms later\n", delay_ms, at_level,
+                latency);
+  }
 }
 
 // ---- the CPU backend's search against a naive brute force -------------------------------------

@@ -22,7 +22,14 @@ struct MergeInput {
 
 // The band's synthesis: one level at the target resolution (a 9 px band vanishes in a pyramid)
 // with the finest level's ω (0.1) and search schedule (full first, then 20 % windows), 4
-// iterations. The whole-image rule is always off here.
+// iterations. The whole-image rule is always off here. The large-photo rule of synthesize() holds
+// here too (exhaustive_max_side): for a photo over 512 px that level runs at the working
+// resolution, where the band is thinner (2.25 px at 2048 px) but its exhaustive search cheap, and
+// refinement levels bring it up to the full resolution with 4 iterations in ±64 px windows (wide:
+// a thin band has few sites). Where the band vanishes at the working resolution, the refinement
+// windows start at the BackwardMap coordinate. Measured on a 2048x1536 photo to half width (18355
+// band sites, 2-core CPU): exhaustive at full resolution 14.4 s, final equ:energy 448; this rule
+// 3.7 s, 502 (±8 px, 2 iterations: 2.2 s, 692).
 SynthesisOptions band_synthesis_options();
 
 struct MergeOptions {

@@ -1,7 +1,9 @@
 // Content-aware synthesis of the T-regions (paper 3.5, DESIGN.md stage 5): re-synthesizes the
 // texture part of the F-MultiOp result from the original's T-region with the neighbourhood metric
 // equ:nmetric (colour + ω·spatial term, times the reuse penalty μ), minimizing equ:energy by the EM
-// iterations of Kwatra et al. 2005 on a 3-level pyramid.
+// iterations of Kwatra et al. 2005 on a 3-level pyramid. Photos larger than the paper's ~500 px run
+// that pyramid on a working resolution and refine it level by level with local searches up to the
+// full resolution (SynthesisOptions::exhaustive_max_side).
 //
 //   retarget::SynthesisInput in{photo_f32, tmask, initial, tmask_out, backward_map};
 //   auto cpu = retarget::make_cpu_backend();
@@ -87,6 +89,26 @@ struct SynthesisOptions {
   // When the exemplar's T-region covers more than this fraction of the photo, the whole image is
   // synthesized (both masks taken as all-T). A value above 1 never does.
   float whole_image_threshold = 0.7f;
+
+  // Large photos. The paper works at about 500 px; the exhaustive first M-steps cost sites x
+  // exemplar pixels, which grows with the square of the pixel count (~1 TFLOP at 500x333, ~280
+  // TFLOP per M-step at 2048x1364 to half width). So the `levels` levels above, with their ω,
+  // iterations and windows, run on a working resolution whose exemplar's larger side is at most
+  // exhaustive_max_side (the photo halved until it fits); a larger photo gets refinement levels
+  // on top, each twice the size of the one below, up to the full resolution. A refinement level
+  // starts from the upsampled matches of the level below (upsample_matches) and runs at most
+  // refine_iterations EM iterations whose M-step searches only the exemplar centres within
+  // refine_radius pixels (both axes) of each site's current match, never the whole exemplar. An
+  // exemplar that fits is synthesized exactly as before (the paper's path).
+  int exhaustive_max_side = 512;
+  // At 2x the resolution below, an upsampled match is about a pixel off; a few pixels of slack let
+  // each refinement level correct it. 17x17 candidates per site: on a 2048-px photo to half width
+  // the finest level's equ:energy ends 5 % below radius 6's at the same CPU time (the exact
+  // search's bounds prune most of the window); 16 lowers it 9 % more for 1.5x the time.
+  int refine_iterations = 2;
+  int refine_radius = 8;
+  // ω of equ:nmetric at the refinement levels; negative: the finest level's (omega.back()).
+  float refine_omega = -1.0f;
 };
 
 struct LevelReport {
@@ -111,16 +133,20 @@ struct LevelReport {
   std::vector<double> iteration_ms;       // wall time of each iteration
   int max_reuse = 0;                      // max t_q after the last M-step
   double ms = 0.0;                        // wall time of the level
+  // A refinement level above the working resolution (see exhaustive_max_side): its `level` is
+  // options.levels + j (j = 0 for the first), its M-steps search only local windows.
+  bool refinement = false;
 };
 
 struct SynthesisResult {
   Image output;                     // RGB f32 at the target size; pixels outside T' are `initial`'s
-  std::vector<LevelReport> levels;  // coarsest first; empty when T' is empty
+  std::vector<LevelReport> levels;  // coarsest first, refinement levels last; empty when T' is empty
   bool whole_image = false;         // the whole-image rule applied
   double t_fraction = 0.0;          // fraction of the exemplar in its T-region
 };
 
-// The current estimate of a level after an EM iteration: RGB f32 at that level's size.
+// The current estimate of a level after an EM iteration: RGB f32 at that level's size. `levels`
+// counts the refinement levels too (LevelReport::level runs up to levels - 1).
 struct Preview {
   int level = 0, levels = 0, iteration = 0;
   double energy = 0.0;
@@ -242,7 +268,9 @@ std::unique_ptr<SynthesisBackend> make_cpu_backend(int threads = 0);
 //           that moment (earlier groups with their new matches, the rest with q^{k-1}), leaving
 //           out p's own current use. Domain: the whole exemplar in every level's first iteration
 //           (and always where window_fraction is 1, as at the coarsest level by default), later a
-//           window of window_fraction of the exemplar around q^{k-1}.
+//           window of window_fraction of the exemplar around q^{k-1}. At a refinement level (an
+//           exemplar larger than exhaustive_max_side) the centres within refine_radius of q^{k-1},
+//           q^0 being the upsampled matches of the level below.
 //   E-step: O^k = the μ_p-weighted average of the matched patches, T' pixels only.
 // Monotonicity, precisely: with each site's penalty held at the value it searched under, neither
 // step raises E = Σ_p μ_p·M(Z_p; Z_q(p)) (equ:energy): the M-step because each site's previous
