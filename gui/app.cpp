@@ -24,8 +24,38 @@
 #include "shortcuts.hpp"
 #include "stroke_overlay.hpp"
 
+// Sanitizer builds (RETARGET_SANITIZE): LeakSanitizer's interface, for ForeignLeaksIgnored.
+#if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/lsan_interface.h>
+#define RETARGET_LSAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#include <sanitizer/lsan_interface.h>
+#define RETARGET_LSAN 1
+#endif
+#endif
+
 namespace studio {
 namespace {
+
+// Mesa 22.3's GL front end (llvmpipe and softpipe alike) leaks two 56-byte blocks on the first
+// draw of Dear ImGui's OpenGL3 backend: the stock ImGui GLFW/OpenGL3 example leaks the same.
+// Mesa has no frame pointers, so LeakSanitizer keeps no stack that a suppression could match;
+// in sanitizer builds the ImGui draw is exempted instead (none of our allocations happen in it).
+struct ForeignLeaksIgnored {
+#ifdef RETARGET_LSAN
+  ForeignLeaksIgnored() {
+    __lsan_disable();
+  }
+  ~ForeignLeaksIgnored() {
+    __lsan_enable();
+  }
+#else
+  ForeignLeaksIgnored() = default;
+#endif
+  ForeignLeaksIgnored(const ForeignLeaksIgnored&) = delete;
+  ForeignLeaksIgnored& operator=(const ForeignLeaksIgnored&) = delete;
+};
 
 void glfw_error(int code, const char* text) {
   std::fprintf(stderr, "retarget-studio: GLFW error %d: %s\n", code, text);
@@ -281,7 +311,10 @@ void App::frame() {
   glClearColor(0.11f, 0.11f, 0.12f, 1.0f);  // = CanvasFrame::background, around the images
   glClear(GL_COLOR_BUFFER_BIT);
   draw_canvas(fb_w, fb_h);
-  ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+  {
+    [[maybe_unused]] ForeignLeaksIgnored mesa_leaks_ignored;
+    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+  }
   if (args_.screenshot) take_screenshot(fb_w, fb_h);
   const auto before_swap = std::chrono::steady_clock::now();
   glfwSwapBuffers(window_);

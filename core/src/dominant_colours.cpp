@@ -63,7 +63,7 @@ Image to_lab(const Image& image) {
   cv::threshold(rgb, rgb, 0.0, 0.0, cv::THRESH_TOZERO);
   Image out(image.width(), image.height(), 3, SampleType::f32);
   cv::Mat lab = as_mat(out);
-  cv::cvtColor(rgb, lab, cv::COLOR_RGB2Lab);
+  detail::rgb_to_lab(rgb, lab);
   return out;
 }
 

@@ -49,7 +49,7 @@ cv::Mat to_lab(const Image& photo) {
       cv::patchNaNs(rgb, 0.0);
       cv::min(cv::max(rgb, 0.0), 1.0, rgb);
       cv::Mat dst = lab.rowRange(rows);
-      cv::cvtColor(rgb, dst, cv::COLOR_RGB2Lab);
+      detail::rgb_to_lab(rgb, dst);
     }
   });
   return lab;

@@ -16,8 +16,10 @@ constexpr std::array<const char*, kStageCount> kStageNames = {
     "texture", "tmask", "significance", "smoothing", "plan", "replay", "synthesis", "merge"};
 
 bool same_image(const Image& a, const Image& b) {
+  // Empty images have no buffer (data() is null), and memcmp must not be given null even for 0 bytes.
   return a.width() == b.width() && a.height() == b.height() && a.channels() == b.channels() &&
-         a.type() == b.type() && std::memcmp(a.data(), b.data(), a.size_bytes()) == 0;
+         a.type() == b.type() &&
+         (a.size_bytes() == 0 || std::memcmp(a.data(), b.data(), a.size_bytes()) == 0);
 }
 
 bool is_t_tool(const Stroke& s) {

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "cv_bridge.hpp"
 #include "retarget/error.hpp"
 
 namespace retarget {
@@ -80,7 +81,7 @@ LabPlanes to_lab(const Image& image) {
           }
         }
       }
-      cv::cvtColor(rgb, lab, cv::COLOR_RGB2Lab);
+      detail::rgb_to_lab(rgb, lab);
       for (int y = y0; y < y1; ++y) {
         const float* in = lab.ptr<float>(y - y0);
         const std::size_t base = static_cast<std::size_t>(y) * p.width;
