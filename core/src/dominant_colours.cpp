@@ -40,30 +40,36 @@ double unit(std::mt19937_64& rng) {
 
 Image to_lab(const Image& image) {
   if (image.empty()) throw Error(ErrorKind::usage, "to_lab: the image is empty");
+  const cv::Mat src = as_mat(image);
   const double scale = image.type() == SampleType::u8    ? 1.0 / 255.0
                        : image.type() == SampleType::u16 ? 1.0 / 65535.0
                                                          : 1.0;
-  cv::Mat f;
-  as_mat(image).convertTo(f, CV_MAKETYPE(CV_32F, image.channels()), scale);
-  cv::Mat rgb;
-  switch (image.channels()) {
-    case 1: cv::cvtColor(f, rgb, cv::COLOR_GRAY2RGB); break;
-    case 2: {
-      cv::Mat grey;
-      cv::extractChannel(f, grey, 0);
-      cv::cvtColor(grey, rgb, cv::COLOR_GRAY2RGB);
-      break;
-    }
-    case 3: rgb = f; break;
-    default: cv::cvtColor(f, rgb, cv::COLOR_RGBA2RGB); break;
-  }
-  cv::patchNaNs(rgb, 0.0);
-  // Clamp into [0,1] element by element (threshold ignores channels, unlike scalar min/max).
-  cv::threshold(rgb, rgb, 1.0, 1.0, cv::THRESH_TRUNC);
-  cv::threshold(rgb, rgb, 0.0, 0.0, cv::THRESH_TOZERO);
   Image out(image.width(), image.height(), 3, SampleType::f32);
   cv::Mat lab = as_mat(out);
-  detail::rgb_to_lab(rgb, lab);
+  // Bands of rows through small buffers: whole-image temporaries cost more in page faults than
+  // the conversion itself.
+  cv::parallel_for_(cv::Range(0, (image.height() + 15) / 16), [&](const cv::Range& r) {
+    cv::Mat f, rgb;
+    for (int band = r.start; band < r.end; ++band) {
+      const cv::Range rows(band * 16, std::min(image.height(), band * 16 + 16));
+      src.rowRange(rows).convertTo(f, CV_MAKETYPE(CV_32F, image.channels()), scale);
+      switch (image.channels()) {
+        case 1: cv::cvtColor(f, rgb, cv::COLOR_GRAY2RGB); break;
+        case 2: {
+          cv::Mat grey;
+          cv::extractChannel(f, grey, 0);
+          cv::cvtColor(grey, rgb, cv::COLOR_GRAY2RGB);
+          break;
+        }
+        case 3: rgb = f; break;
+        default: cv::cvtColor(f, rgb, cv::COLOR_RGBA2RGB); break;
+      }
+      cv::patchNaNs(rgb, 0.0);
+      cv::min(cv::max(rgb, 0.0), 1.0, rgb);  // the MatExpr forms clamp every channel
+      cv::Mat dst = lab.rowRange(rows);
+      rgb_to_lab(rgb, dst);
+    }
+  });
   return out;
 }
 

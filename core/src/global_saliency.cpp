@@ -15,45 +15,12 @@
 #include <vector>
 
 #include "cv_bridge.hpp"
+#include "dominant_colours.hpp"
 #include "retarget/error.hpp"
 
 namespace retarget {
 
 namespace {
-
-// The photo in CIELAB (f32, L 0..100): grey is replicated, alpha dropped, and floats are clamped
-// to [0,1] first so that the conversion cannot produce NaNs. Converted in bands of rows through
-// small buffers: whole-image temporaries cost more in page faults than the conversion itself.
-cv::Mat to_lab(const Image& photo) {
-  const cv::Mat src = detail::as_mat(photo);
-  const double scale = photo.type() == SampleType::u8    ? 1.0 / 255.0
-                       : photo.type() == SampleType::u16 ? 1.0 / 65535.0
-                                                         : 1.0;
-  cv::Mat lab(photo.height(), photo.width(), CV_32FC3);
-  cv::parallel_for_(cv::Range(0, (photo.height() + 15) / 16), [&](const cv::Range& r) {
-    cv::Mat f, rgb;
-    for (int band = r.start; band < r.end; ++band) {
-      const cv::Range rows(band * 16, std::min(photo.height(), band * 16 + 16));
-      src.rowRange(rows).convertTo(f, CV_MAKETYPE(CV_32F, photo.channels()), scale);
-      switch (photo.channels()) {
-        case 1: cv::cvtColor(f, rgb, cv::COLOR_GRAY2RGB); break;
-        case 2: {
-          cv::Mat grey;
-          cv::extractChannel(f, grey, 0);
-          cv::cvtColor(grey, rgb, cv::COLOR_GRAY2RGB);
-          break;
-        }
-        case 3: rgb = f; break;
-        default: cv::cvtColor(f, rgb, cv::COLOR_RGBA2RGB); break;
-      }
-      cv::patchNaNs(rgb, 0.0);
-      cv::min(cv::max(rgb, 0.0), 1.0, rgb);
-      cv::Mat dst = lab.rowRange(rows);
-      detail::rgb_to_lab(rgb, dst);
-    }
-  });
-  return lab;
-}
 
 // Per-super-pixel statistics: pixel count, mean colour (Lab / 100), centroid and mean location
 // prior in [0,1] coordinates, which image sides it touches, and its neighbours (4-connected).
@@ -185,7 +152,8 @@ Image manifold_ranking_saliency(const Image& photo, const Superpixels& sp,
   if (sp.count < 2) throw Error(ErrorKind::usage, "manifold ranking needs at least 2 super-pixels");
   if (!(options.alpha > 0.0f && options.alpha < 1.0f) || !(options.sigma2 > 0.0f))
     throw Error(ErrorKind::usage, "manifold ranking needs 0 < alpha < 1 and sigma2 > 0");
-  const Regions r = region_stats(to_lab(photo), sp, 0.0f);
+  const Image lab = detail::to_lab(photo);
+  const Regions r = region_stats(detail::as_mat(lab), sp, 0.0f);
   const int n = r.n;
 
   // Edges: the 2-ring of every node, and every pair of border nodes (the closed loop), which
@@ -279,7 +247,8 @@ Image hierarchical_saliency(const Image& photo, const std::vector<const Superpix
   }
   if (!(options.sigma_s2 > 0.0f) || !(options.lambda >= 0.0f) || !(options.consistency >= 0.0f))
     throw Error(ErrorKind::usage, "hierarchical saliency needs sigma_s2 > 0, lambda >= 0, consistency >= 0");
-  const cv::Mat lab = to_lab(photo);
+  const Image lab_image = detail::to_lab(photo);
+  const cv::Mat lab = detail::as_mat(lab_image);
   const double total = static_cast<double>(photo.width()) * photo.height();
 
   // Per layer: contrast times location prior, normalized to [0,1].

@@ -13,46 +13,13 @@
 #include <vector>
 
 #include "cv_bridge.hpp"
+#include "dominant_colours.hpp"
 #include "retarget/error.hpp"
 #include "retarget/gabor.hpp"
 
 namespace retarget {
 
 namespace {
-
-// The photo in CIELAB (f32, L 0..100): grey is replicated, alpha dropped, and floats are clamped
-// to [0,1] first so that the conversion cannot produce NaNs. Converted in bands of rows through
-// small buffers: whole-image temporaries cost more in page faults than the conversion itself.
-cv::Mat to_lab(const Image& photo) {
-  const cv::Mat src = detail::as_mat(photo);
-  const double scale = photo.type() == SampleType::u8    ? 1.0 / 255.0
-                       : photo.type() == SampleType::u16 ? 1.0 / 65535.0
-                                                         : 1.0;
-  cv::Mat lab(photo.height(), photo.width(), CV_32FC3);
-  cv::parallel_for_(cv::Range(0, (photo.height() + 15) / 16), [&](const cv::Range& r) {
-    cv::Mat f, rgb;
-    for (int band = r.start; band < r.end; ++band) {
-      const cv::Range rows(band * 16, std::min(photo.height(), band * 16 + 16));
-      src.rowRange(rows).convertTo(f, CV_MAKETYPE(CV_32F, photo.channels()), scale);
-      switch (photo.channels()) {
-        case 1: cv::cvtColor(f, rgb, cv::COLOR_GRAY2RGB); break;
-        case 2: {
-          cv::Mat grey;
-          cv::extractChannel(f, grey, 0);
-          cv::cvtColor(grey, rgb, cv::COLOR_GRAY2RGB);
-          break;
-        }
-        case 3: rgb = f; break;
-        default: cv::cvtColor(f, rgb, cv::COLOR_RGBA2RGB); break;
-      }
-      cv::patchNaNs(rgb, 0.0);
-      cv::min(cv::max(rgb, 0.0), 1.0, rgb);
-      cv::Mat dst = lab.rowRange(rows);
-      detail::rgb_to_lab(rgb, dst);
-    }
-  });
-  return lab;
-}
 
 void check_inputs(const Image& photo, const Image& tmask) {
   if (photo.empty()) throw Error(ErrorKind::usage, "saliency needs a non-empty photo");
@@ -444,7 +411,8 @@ Image texture_saliency(const Image& photo, const Image& tmask, const SuperpixelS
     scales.push_back(sp);
   }
 
-  const cv::Mat lab = to_lab(photo);
+  const Image lab_image = detail::to_lab(photo);
+  const cv::Mat lab = detail::as_mat(lab_image);
   // Gabor filtering on lightness (L / 100, in [0,1]), once for all scales.
   Image grey(w, h, 1, SampleType::f32);
   cv::extractChannel(lab, detail::as_mat(grey), 0);
