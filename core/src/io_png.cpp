@@ -100,6 +100,8 @@ bool write_png(PngJob& job, const WriteInput& in) {
   // An ICC profile that does not fit the colour type (an RGB profile on a grey image) is dropped
   // with a warning rather than failing the whole save.
   png_set_benign_errors(job.png, 1);
+  // zlib level 3 instead of 6: about 2x faster on photos for a few percent more bytes.
+  png_set_compression_level(job.png, 3);
   png_set_IHDR(job.png, job.info, in.width, in.height, in.depth, in.color_type, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   if (in.icc_size > 0)

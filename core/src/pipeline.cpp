@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <future>
 #include <opencv2/imgproc.hpp>
 
 #include "cv_bridge.hpp"
@@ -194,14 +195,34 @@ void Pipeline::set_method(ResizeMethod method) {
 void Pipeline::set_backend(BackendChoice backend) {
   if (backend == backend_) return;
   backend_ = backend;
+  drop_pending_backend();
   backend_instance_.reset();
   invalidate_from(Stage::synthesis);
 }
 
+void Pipeline::start_backend() {
+  if (backend_instance_ || backend_pending_.valid()) return;
+  backend_pending_ = std::async(std::launch::async, [factory = backends_, choice = backend_] {
+    MadeBackend made;
+    made.backend = factory(choice, made.note);
+    return made;
+  });
+}
+
+void Pipeline::drop_pending_backend() noexcept {
+  if (!backend_pending_.valid()) return;
+  try {
+    backend_pending_.get();
+  } catch (...) {  // the error would have been reported by the synthesis that no longer runs
+  }
+}
+
 SynthesisBackend& Pipeline::backend_instance() {
   if (!backend_instance_) {
-    backend_note_.clear();
-    backend_instance_ = backends_(backend_, backend_note_);
+    start_backend();
+    MadeBackend made = backend_pending_.get();  // rethrows the factory's error
+    backend_note_ = std::move(made.note);
+    backend_instance_ = std::move(made.backend);
     if (!backend_instance_) throw Error(ErrorKind::internal, "the backend factory returned no backend");
   }
   return *backend_instance_;
@@ -263,6 +284,10 @@ void Pipeline::run(const JobControl& job, const PreviewSink& preview) {
 }
 
 void Pipeline::run_until(Stage last, const JobControl& job, const PreviewSink& preview) {
+  // The backend is made while the analysis and the plan run on the CPU.
+  const int synthesis = static_cast<int>(Stage::synthesis);
+  if (static_cast<int>(last) >= synthesis && needs(Stage::synthesis) && !stats_[synthesis].valid)
+    start_backend();
   for (int i = 0; i <= static_cast<int>(last); ++i) {
     const Stage s = static_cast<Stage>(i);
     if (!needs(s) || stats_[i].valid) continue;

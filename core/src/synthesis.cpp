@@ -10,6 +10,7 @@
 #include "retarget/synthesis.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -290,6 +291,24 @@ double site_distance(const Level& lv, const Image& out, const PatchSite& s, std:
   }
   const float spatial = detail::spatial_term(s, lv.origin_x + qx * lv.step_x, lv.origin_y + qy * lv.step_y);
   return colour + static_cast<double>(omega) * spatial;
+}
+
+// Runs body(first, last) over fixed bands of sites in parallel and adds the bands' sums in band
+// order: the energies are the same bits whatever the thread count (a 2048-px level has 350k sites,
+// 0.2 s of serial work per pass).
+template <std::size_t N, class Body>
+std::array<double, N> sum_over_sites(std::size_t count, const Body& body) {
+  constexpr std::size_t kBand = 2048;
+  const std::size_t bands = (count + kBand - 1) / kBand;
+  std::vector<std::array<double, N>> partial(bands, std::array<double, N>{});
+  cv::parallel_for_(cv::Range(0, static_cast<int>(bands)), [&](const cv::Range& r) {
+    for (int b = r.start; b < r.end; ++b)
+      partial[b] = body(b * kBand, std::min(count, (b + 1) * kBand));
+  });
+  std::array<double, N> total{};
+  for (const auto& p : partial)
+    for (std::size_t k = 0; k < N; ++k) total[k] += p[k];
+  return total;
 }
 
 // Fixed groups of sites for the M-step (a seeded hash of the grid position, so neither the site
@@ -593,25 +612,33 @@ SynthesisResult synthesize(const SynthesisInput& input, const SynthesisOptions& 
           }
         }
         // The new matches against O^{k-1}, between the two steps.
-        double searched = 0;
-        for (std::size_t i = 0; i < ns; ++i) {
-          if ((i & 8191) == 0) job.check_cancel();
-          searched += weights[i] * site_distance(lv, out, sites.list[i], matches[i].index, omega);
-        }
+        job.check_cancel();
+        const double searched = sum_over_sites<1>(ns, [&](std::size_t first, std::size_t last) {
+          std::array<double, 1> sum{};
+          for (std::size_t i = first; i < last; ++i)
+            sum[0] += weights[i] * site_distance(lv, out, sites.list[i], matches[i].index, omega);
+          return sum;
+        })[0];
+        job.check_cancel();
         backend.vote(vote_request(matches), job);
 
         // equ:energy after the E-step, and the previous state under the same penalties.
-        double energy = 0, start = 0, displacement = 0;
-        for (std::size_t i = 0; i < ns; ++i) {
-          if ((i & 8191) == 0) job.check_cancel();
-          const std::int32_t q = matches[i].index;
-          distance[i] = site_distance(lv, out, sites.list[i], q, omega);
-          energy += weights[i] * distance[i];
-          if (k > 0) start += start_weight[i] * prev_distance[i];
-          const double dx = lv.origin_x + (q % lv.ew) * lv.step_x - sites.list[i].cx;
-          const double dy = lv.origin_y + (q / lv.ew) * lv.step_y - sites.list[i].cy;
-          displacement += std::sqrt(dx * dx + dy * dy);
-        }
+        job.check_cancel();
+        const auto [energy, start, displacement] =
+            sum_over_sites<3>(ns, [&](std::size_t first, std::size_t last) {
+              std::array<double, 3> sum{};  // energy, start, displacement
+              for (std::size_t i = first; i < last; ++i) {
+                const std::int32_t q = matches[i].index;
+                distance[i] = site_distance(lv, out, sites.list[i], q, omega);
+                sum[0] += weights[i] * distance[i];
+                if (k > 0) sum[1] += start_weight[i] * prev_distance[i];
+                const double dx = lv.origin_x + (q % lv.ew) * lv.step_x - sites.list[i].cx;
+                const double dy = lv.origin_y + (q / lv.ew) * lv.step_y - sites.list[i].cy;
+                sum[2] += std::sqrt(dx * dx + dy * dy);
+              }
+              return sum;
+            });
+        job.check_cancel();
         level_matches = matches;
         for (std::size_t i = 0; i < ns; ++i) prev[i] = matches[i].index;
         prev_distance.swap(distance);

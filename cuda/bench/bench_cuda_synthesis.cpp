@@ -90,7 +90,9 @@ void bench_case(const char* name, const retarget::SynthesisInput& in, bool with_
       std::printf("no CUDA device: %s\n", why.c_str());
       return;
     }
-    if (n > 1) synthesize(in, *gpu, true);  // warm-up: pools
+    // Warm-up: the pools grow on first use, which would be charged to whichever run came first
+    // (at 2048 px that made previews look 10% expensive). The slow exact path skips it.
+    if (path == retarget_cuda::SearchPath::automatic) synthesize(in, *gpu, true);
     const Run with = median_run(in, *gpu, true, n);
     const Run without = median_run(in, *gpu, false, n);
     const std::string label = std::string("cuda ") +

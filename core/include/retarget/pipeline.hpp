@@ -24,6 +24,7 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <future>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -65,7 +66,9 @@ const char* to_string(Stage s);
 struct PipelineOptions {
   TextureOptions texture;
   SaliencyOptions saliency;
-  SmoothingOptions smoothing;
+  // The smoothed photo only guides the plan, whose search runs on a 256-px copy anyway: above
+  // 1024 px a reduced copy is smoothed (1.2 s -> 0.3 s at 2048 px on 2 cores).
+  SmoothingOptions smoothing{.max_side = 1024};
   MultiOpOptions multiop;
   SynthesisOptions synthesis;
   MergeOptions merge;
@@ -158,6 +161,15 @@ class Pipeline {
   // Made on first use and kept while the choice stands: a CUDA context is worth reusing.
   std::unique_ptr<SynthesisBackend> backend_instance_;
   std::string backend_note_;
+  // A backend being made on another thread while the analysis runs: creating a CUDA context
+  // takes 0.1-0.3 s, which would otherwise add to every first synthesis.
+  struct MadeBackend {
+    std::unique_ptr<SynthesisBackend> backend;
+    std::string note;
+  };
+  std::future<MadeBackend> backend_pending_;
+  void start_backend();                  // begins making it, if nothing is made or being made
+  void drop_pending_backend() noexcept;  // waits for a pending one and discards it
   SynthesisBackend& backend_instance();
   std::array<StageStats, kStageCount> stats_{};
   PipelineResults results_;
