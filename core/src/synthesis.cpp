@@ -302,8 +302,7 @@ std::array<double, N> sum_over_sites(std::size_t count, const Body& body) {
   const std::size_t bands = (count + kBand - 1) / kBand;
   std::vector<std::array<double, N>> partial(bands, std::array<double, N>{});
   cv::parallel_for_(cv::Range(0, static_cast<int>(bands)), [&](const cv::Range& r) {
-    for (int b = r.start; b < r.end; ++b)
-      partial[b] = body(b * kBand, std::min(count, (b + 1) * kBand));
+    for (int b = r.start; b < r.end; ++b) partial[b] = body(b * kBand, std::min(count, (b + 1) * kBand));
   });
   std::array<double, N> total{};
   for (const auto& p : partial)
