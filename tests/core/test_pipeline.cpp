@@ -2,6 +2,7 @@
 // the worker delivers results and stops promptly.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -183,4 +184,47 @@ TEST(Pipeline, WholeImageSynthesisNeedsNoMerge) {
     else
       EXPECT_GT(changed, 100) << "the merge changed (almost) nothing";
   }
+}
+
+// The backend is made on another thread while the analysis runs, once per choice, and a factory
+// error still surfaces as the synthesis stage's error with the analysis kept.
+TEST(Pipeline, MakesTheBackendBesideTheAnalysis) {
+  std::atomic<int> made{0};
+  std::atomic<bool> other_thread{false};
+  const std::thread::id caller = std::this_thread::get_id();
+  retarget::BackendFactory factory = [&](retarget::BackendChoice choice, std::string& note) {
+    if (choice == retarget::BackendChoice::cuda)
+      throw retarget::Error(retarget::ErrorKind::usage, "no GPU here");
+    ++made;
+    other_thread = std::this_thread::get_id() != caller;
+    note = "made by the test";
+    return retarget::make_cpu_backend();
+  };
+  Pipeline p(small_sample(), factory);
+  p.set_target(110, 90);
+  p.run({});
+  EXPECT_EQ(made.load(), 1);
+  EXPECT_TRUE(other_thread.load());
+  EXPECT_EQ(p.results().note, "made by the test");
+  p.set_target(120, 90);
+  p.run({});
+  EXPECT_EQ(made.load(), 1);  // kept while the choice stands
+
+  p.set_backend(retarget::BackendChoice::cuda);
+  try {
+    p.run({});
+    FAIL() << "the factory's error was lost";
+  } catch (const retarget::Error& e) {
+    EXPECT_EQ(std::string(e.what()), "no GPU here");
+  }
+  EXPECT_EQ(runs(p, Stage::plan), 2);  // the analysis and the plan stay cached
+  p.set_backend(retarget::BackendChoice::cpu);
+  p.run({});
+  EXPECT_EQ(made.load(), 2);
+  EXPECT_EQ(p.results().result->width(), 120);
+
+  // An analysis-only run makes no backend.
+  Pipeline q(small_sample(), factory);
+  q.run_until(Stage::significance, {});
+  EXPECT_EQ(made.load(), 2);
 }
