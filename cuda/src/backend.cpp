@@ -51,9 +51,6 @@ MaskView mask_view(const retarget::ImageView& v, const char* what) {
   return {static_cast<const std::uint8_t*>(v.data), v.width, v.height, v.stride};
 }
 
-Site to_site(const retarget::PatchSite& p) {
-  return {p.x, p.y, p.x0, p.x1, p.y0, p.y1, p.cx, p.cy, p.spread};
-}
 
 // The plain adapter: every call goes to the context.
 class CudaBackend {
@@ -81,11 +78,10 @@ class CudaBackend {
     const std::size_t ns = rq.sites.size();
     if (rq.windows.size() != ns || rq.previous.size() != ns || matches.size() != ns)
       throw Error(ErrorKind::usage, "cuda synthesis backend: search buffers disagree in size");
-    sites_.resize(ns);
+    take_sites(rq.sites);
     windows_.resize(ns);
     out_.resize(ns);
     for (std::size_t i = 0; i < ns; ++i) {
-      sites_[i] = to_site(rq.sites[i]);
       const retarget::SearchWindow& w = rq.windows[i];
       windows_[i] = {w.x0, w.y0, w.x1, w.y1};
     }
@@ -110,12 +106,9 @@ class CudaBackend {
     if (rq.matches.size() != ns || rq.weights.size() != ns ||
         rq.site_grid.size() != static_cast<std::size_t>(rq.grid_width) * rq.grid_height)
       throw Error(ErrorKind::usage, "cuda synthesis backend: vote buffers disagree in size");
-    sites_.resize(ns);
+    take_sites(rq.sites);
     out_.resize(ns);
-    for (std::size_t i = 0; i < ns; ++i) {
-      sites_[i] = to_site(rq.sites[i]);
-      out_[i] = {rq.matches[i].index, rq.matches[i].cost};
-    }
+    for (std::size_t i = 0; i < ns; ++i) out_[i] = {rq.matches[i].index, rq.matches[i].cost};
     const RgbView o = rgb_view(rq.output, "output");
     VoteDesc d;
     d.output = {static_cast<float*>(rq.output.data), o.width, o.height, o.stride};
@@ -132,6 +125,14 @@ class CudaBackend {
   }
 
  private:
+  void take_sites(std::span<const retarget::PatchSite> sites) {
+    sites_.resize(sites.size());
+    for (std::size_t i = 0; i < sites.size(); ++i) {
+      const retarget::PatchSite& p = sites[i];
+      sites_[i] = {p.x, p.y, p.x0, p.x1, p.y0, p.y1, p.cx, p.cy, p.spread};
+    }
+  }
+
   std::unique_ptr<Context> ctx_;
   std::vector<Site> sites_;
   std::vector<Window> windows_;

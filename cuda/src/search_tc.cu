@@ -25,6 +25,7 @@ namespace retarget_cuda::detail {
 namespace {
 
 constexpr int kThreads = 256;
+constexpr int kFixedPatch = 7;  // the default patch size gets its own, fully unrolled kernel
 constexpr int kLdx = kTileN + 8;  // row stride of the extra B slots (conflict-free fragment loads)
 
 // Shared-memory layout, the same on host and device.
@@ -106,12 +107,15 @@ __device__ __forceinline__ void mma(float* c, unsigned a0, unsigned a1, unsigned
 #endif
 
 // One block per (tile of 128 slots, split); the split takes every splits-th row segment of the
-// tile's union window. Row segments are double-buffered through cp.async.
+// tile's union window. Row segments are double-buffered through cp.async. kPatch > 0 fixes the
+// patch size at compile time (the default 7): the k loop then unrolls whole and the compiler can
+// load the next fragments while the tensor cores work; 0 reads it from the level.
+template <int kPatch>
 __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
 #if defined(__CUDA_ARCH__) && __CUDA_ARCH__ >= 800
   extern __shared__ __align__(16) unsigned char smem[];
   const LevelData& lv = p.lv;
-  const int P = lv.patch, r = P / 2, d = 3 * P * P, d8 = tc_d8(P), ka = tc_ka(P);
+  const int P = kPatch > 0 ? kPatch : lv.patch, r = P / 2, d = 3 * P * P, d8 = tc_d8(P), ka = tc_ka(P);
   const TcLayout L = tc_layout(P);
   std::uint32_t* sA = reinterpret_cast<std::uint32_t*>(smem);
   std::uint32_t* sB = reinterpret_cast<std::uint32_t*>(smem + L.b_off);
@@ -227,6 +231,7 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
 
     const std::uint32_t* Ab = sA + (wm * 64 + g) * L.lda + tq;
     const std::uint32_t* Bb = sB + buf * P * L.rs + 3 * (wn * 64 + g);
+#pragma unroll(kPatch > 0 ? tc_d8(kPatch) / 8 : 1)
     for (int k0 = 0; k0 < d8; k0 += 8) {
       const int f0 = sF[k0 + tq], f1 = sF[k0 + tq + 4];
       unsigned b[8][2];
@@ -388,7 +393,7 @@ std::size_t tc_shared_bytes(int patch) {
 
 bool tc_compiled_for(int cc_major, int cc_minor) {
   cudaFuncAttributes attr{};
-  if (cudaFuncGetAttributes(&attr, tc_search) != cudaSuccess) {
+  if (cudaFuncGetAttributes(&attr, tc_search<0>) != cudaSuccess) {
     cudaGetLastError();
     return false;
   }
@@ -399,8 +404,10 @@ bool tc_compiled_for(int cc_major, int cc_minor) {
 }
 
 cudaError_t tc_configure(int patch) {
-  return cudaFuncSetAttribute(tc_search, cudaFuncAttributeMaxDynamicSharedMemorySize,
-                              static_cast<int>(tc_shared_bytes(patch)));
+  const int bytes = static_cast<int>(tc_shared_bytes(patch));
+  if (patch == kFixedPatch)
+    return cudaFuncSetAttribute(tc_search<kFixedPatch>, cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
+  return cudaFuncSetAttribute(tc_search<0>, cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
 }
 
 cudaError_t launch_query_features(const LevelData& lv, const SearchData& sd, const std::int32_t* slot_query,
@@ -428,7 +435,11 @@ cudaError_t launch_tc_search(const LevelData& lv, const SearchData& sd, const st
   a.splits = splits;
   a.part = part;
   a.stop = sd.stop;
-  tc_search<<<dim3(tiles, splits), kThreads, tc_shared_bytes(lv.patch), stream>>>(a);
+  const dim3 grid(tiles, splits);
+  if (lv.patch == kFixedPatch)
+    tc_search<kFixedPatch><<<grid, kThreads, tc_shared_bytes(lv.patch), stream>>>(a);
+  else
+    tc_search<0><<<grid, kThreads, tc_shared_bytes(lv.patch), stream>>>(a);
   return cudaGetLastError();
 }
 
