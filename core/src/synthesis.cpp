@@ -443,6 +443,16 @@ SynthesisResult synthesize(const SynthesisInput& input, const SynthesisOptions& 
   const int total = levels + refine;
   const float refine_omega = options.refine_omega >= 0.0f ? options.refine_omega : options.omega.back();
 
+  // The progress bar's share of each level: its sites (4x per finer level) times its iterations,
+  // close to the measured times, so that a large photo's refinement levels do not stall the bar.
+  std::vector<double> progress_from(total + 1, 0.0);
+  for (int l = 0; l < total; ++l) {
+    const int its =
+        l >= levels ? options.refine_iterations : options.max_iterations[options.levels - levels + l];
+    progress_from[l + 1] = progress_from[l] + std::ldexp(static_cast<double>(its), -2 * (total - 1 - l));
+  }
+  for (double& f : progress_from) f /= progress_from[total];
+
   const int r = options.patch_size / 2;
   const float norm = 1.0f / static_cast<float>(std::max(ew, eh));  // normalized coordinates
   Image previous_output;
@@ -653,7 +663,7 @@ SynthesisResult synthesize(const SynthesisInput& input, const SynthesisOptions& 
             std::chrono::duration<double, std::milli>(Clock::now() - iteration_start).count());
 
         job.report({"synthesis", lv.index, k, energy,
-                    (l + static_cast<double>(k + 1) / max_it) / static_cast<double>(total)});
+                    progress_from[l] + (progress_from[l + 1] - progress_from[l]) * (k + 1) / max_it});
         if (preview)
           preview({lv.index, options.levels + refine, k, energy, std::make_shared<const Image>(out)});
         if (k > 0) {
