@@ -77,9 +77,9 @@ void bench_case(const char* name, const retarget::SynthesisInput& in, bool with_
   std::printf("\n=== %s: exemplar %dx%d -> %dx%d%s ===\n", name, in.exemplar.width(), in.exemplar.height(),
               in.initial.width(), in.initial.height(),
               in.exemplar_mask.empty() ? " (whole image)" : " (T-region)");
-  for (retarget_cuda::SearchPath path :
-       {retarget_cuda::SearchPath::automatic, retarget_cuda::SearchPath::exact_simt}) {
-    if (path == retarget_cuda::SearchPath::exact_simt && !exact_too) continue;
+  using retarget_cuda::SearchPath;
+  for (SearchPath path : {SearchPath::automatic, SearchPath::tensor_tf32, SearchPath::exact_simt}) {
+    if (path != SearchPath::automatic && !exact_too) continue;
     // The exact path is the slow reference: one run each way.
     const int n = path == retarget_cuda::SearchPath::exact_simt ? 1 : runs;
     retarget_cuda::BackendOptions o;
@@ -92,12 +92,14 @@ void bench_case(const char* name, const retarget::SynthesisInput& in, bool with_
     }
     // Warm-up: the pools grow on first use, which would be charged to whichever run came first
     // (at 2048 px that made previews look 10% expensive). The slow exact path skips it.
-    if (path == retarget_cuda::SearchPath::automatic) synthesize(in, *gpu, true);
+    if (path != SearchPath::exact_simt) synthesize(in, *gpu, true);
     const Run with = median_run(in, *gpu, true, n);
     const Run without = median_run(in, *gpu, false, n);
-    const std::string label = std::string("cuda ") +
-                              (path == retarget_cuda::SearchPath::automatic ? "automatic" : "exact_simt") +
-                              " on " + with.stats.device + " (median of " + std::to_string(n) + ")";
+    const char* kind = path == SearchPath::automatic     ? "automatic"
+                       : path == SearchPath::tensor_tf32 ? "tensor_tf32"
+                                                         : "exact_simt";
+    const std::string label =
+        std::string("cuda ") + kind + " on " + with.stats.device + " (median of " + std::to_string(n) + ")";
     print_levels(label.c_str(), with);
     std::printf("  previews: %d, with %.1f ms, without %.1f ms: overhead %.1f%%\n", with.previews, with.ms,
                 without.ms, 100.0 * (with.ms - without.ms) / with.ms);
@@ -145,7 +147,8 @@ void bench_mstep(const char* name, const Image& photo, int target_width, int run
   std::printf("\n=== M-step %s: %zu sites x %d candidates x %d dims ===\n", name, sites.size(),
               (W - 2 * r) * (H - 2 * r), 3 * P * P);
   for (retarget_cuda::SearchPath path :
-       {retarget_cuda::SearchPath::tensor_tf32, retarget_cuda::SearchPath::exact_simt}) {
+       {retarget_cuda::SearchPath::tensor_f16, retarget_cuda::SearchPath::tensor_tf32,
+        retarget_cuda::SearchPath::exact_simt}) {
     if (path == retarget_cuda::SearchPath::exact_simt && !exact_too) continue;
     retarget_cuda::BackendOptions o;
     o.path = path;

@@ -51,7 +51,6 @@ MaskView mask_view(const retarget::ImageView& v, const char* what) {
   return {static_cast<const std::uint8_t*>(v.data), v.width, v.height, v.stride};
 }
 
-
 // The plain adapter: every call goes to the context.
 class CudaBackend {
  public:

@@ -153,6 +153,7 @@ struct Context::Impl {
   std::size_t smem_optin = 0;
   bool tc_built = false;
   int tc_configured_patch = 0;
+  bool tc_configured_half = false;
   std::string name;
   cudaStream_t stream = nullptr;
   bool own_stream = false;
@@ -164,12 +165,12 @@ struct Context::Impl {
   Stats stats;
 
   // The level.
-  bool ready = false, tc = false;
+  bool ready = false, tc = false, half = false;  // half: the tensor cores rank in FP16, else TF32
   int ew = 0, eh = 0, patch = 0;
   float mean[3] = {0.0f, 0.0f, 0.0f};
   float xc = 0.0f, yc = 0.0f;
   std::vector<std::int32_t> sat;  // summed-area table of the candidate mask
-  DeviceBuffer d_rgb, d_ex4, d_exb, d_cand, d_valid, d_xs, d_ys;
+  DeviceBuffer d_rgb, d_ex4, d_exb, d_exh0, d_exh1, d_cand, d_valid, d_xs, d_ys;
   HostBuffer h_stage;
 
   // The output as the device holds it, and its pinned mirror (always equal after a wait).
@@ -193,9 +194,9 @@ struct Context::Impl {
   ~Impl() {
     if (stream) cudaStreamSynchronize(stream);
     for (DeviceBuffer* b :
-         {&d_rgb,    &d_ex4,      &d_exb,  &d_cand,   &d_valid, &d_xs,         &d_ys,     &d_out,
-          &d_counts, &d_queries,  &d_best, &d_match,  &d_items, &d_slot_query, &d_bbox,   &d_feat,
-          &d_na,     &d_slot_win, &d_part, &d_vsites, &d_grid,  &d_mask,       &zero_flag})
+         {&d_rgb, &d_ex4,      &d_exb,     &d_exh0,   &d_exh1,  &d_cand,  &d_valid,      &d_xs,   &d_ys,
+          &d_out, &d_counts,   &d_queries, &d_best,   &d_match, &d_items, &d_slot_query, &d_bbox, &d_feat,
+          &d_na,  &d_slot_win, &d_part,    &d_vsites, &d_grid,  &d_mask,  &zero_flag})
       b->release(stream, pools);
     for (HostBuffer* b : {&h_stage, &h_out, &h_counts, &h_queries, &h_match, &h_items, &h_slot_query, &h_bbox,
                           &h_vsites, &h_grid, &h_mask})
@@ -240,6 +241,8 @@ struct Context::Impl {
     LevelData lv;
     lv.ex4 = d_ex4.get<float4>();
     lv.exb = d_exb.get<std::uint32_t>();
+    lv.exh0 = d_exh0.get<std::uint32_t>();
+    lv.exh1 = d_exh1.get<std::uint32_t>();
     lv.cand = d_cand.get<float4>();
     lv.valid = d_valid.get<std::uint8_t>();
     lv.xs = d_xs.get<float>();
@@ -258,9 +261,9 @@ struct Context::Impl {
   void release_all() {
     if (stream) cudaStreamSynchronize(stream);
     for (DeviceBuffer* b :
-         {&d_rgb,    &d_ex4,      &d_exb,  &d_cand,   &d_valid, &d_xs,         &d_ys,   &d_out,
-          &d_counts, &d_queries,  &d_best, &d_match,  &d_items, &d_slot_query, &d_bbox, &d_feat,
-          &d_na,     &d_slot_win, &d_part, &d_vsites, &d_grid,  &d_mask})
+         {&d_rgb,  &d_ex4,  &d_exb,    &d_exh0,     &d_exh1, &d_cand,   &d_valid, &d_xs,
+          &d_ys,   &d_out,  &d_counts, &d_queries,  &d_best, &d_match,  &d_items, &d_slot_query,
+          &d_bbox, &d_feat, &d_na,     &d_slot_win, &d_part, &d_vsites, &d_grid,  &d_mask})
       b->release(stream, pools);
     for (HostBuffer* b : {&h_stage, &h_out, &h_counts, &h_queries, &h_match, &h_items, &h_slot_query, &h_bbox,
                           &h_vsites, &h_grid, &h_mask})
@@ -392,18 +395,27 @@ Status Context::Impl::begin_level(const LevelDesc& d, const std::stop_token& sto
   }
 
   const bool want_tc = options.path != SearchPath::exact_simt;
-  tc = want_tc && tc_built && patch <= kMaxTcPatch && tc_shared_bytes(patch) <= smem_optin;
+  half = options.path != SearchPath::tensor_tf32;
+  tc = want_tc && tc_built && patch <= kMaxTcPatch && tc_shared_bytes(patch, half) <= smem_optin;
+  half = half && tc;
   RC_TRY(dev(d_rgb, rgb_bytes));
   RC_TRY(dev(d_ex4, npix * 16));
   RC_TRY(dev(d_valid, npix));
   RC_TRY(dev(d_xs, static_cast<std::size_t>(ew) * 4));
   RC_TRY(dev(d_ys, static_cast<std::size_t>(eh) * 4));
+  const std::size_t half_bytes = (3 * npix + kHalfPad) * 2;
   if (tc) {
-    RC_TRY(dev(d_exb, rgb_bytes));
+    if (half) {
+      RC_TRY(dev(d_exh0, half_bytes));
+      RC_TRY(dev(d_exh1, half_bytes));
+    } else {
+      RC_TRY(dev(d_exb, rgb_bytes));
+    }
     RC_TRY(dev(d_cand, npix * 16));
-    if (tc_configured_patch != patch) {
-      RC_CUDA(tc_configure(patch), "tensor-core kernel configuration");
+    if (tc_configured_patch != patch || tc_configured_half != half) {
+      RC_CUDA(tc_configure(patch, half), "tensor-core kernel configuration");
       tc_configured_patch = patch;
+      tc_configured_half = half;
     }
   }
   RC_CUDA(cudaMemcpyAsync(d_rgb.get<float>(), rgb, rgb_bytes, cudaMemcpyHostToDevice, stream),
@@ -417,8 +429,12 @@ Status Context::Impl::begin_level(const LevelDesc& d, const std::stop_token& sto
   RC_CUDA(cudaMemcpyAsync(d_valid.get<std::uint8_t>(), valid, npix, cudaMemcpyHostToDevice, stream),
           "mask upload");
   RC_CUDA(launch_prepare_exemplar(d_rgb.get<float>(), static_cast<int>(npix), mean[0], mean[1], mean[2],
-                                  d_ex4.get<float4>(), d_exb.get<std::uint32_t>(), tc, stream),
+                                  d_ex4.get<float4>(), d_exb.get<std::uint32_t>(), tc && !half, stream),
           "exemplar preparation");
+  if (half)
+    RC_CUDA(launch_prepare_half(d_rgb.get<float>(), static_cast<int>(npix), mean[0], mean[1], mean[2],
+                                d_exh0.get<std::uint32_t>(), d_exh1.get<std::uint32_t>(), stream),
+            "exemplar preparation (FP16)");
   if (tc)
     RC_CUDA(launch_prepare_candidates(d_ex4.get<float4>(), ew, eh, patch, mean[0], mean[1], mean[2],
                                       d_cand.get<float4>(), stream),
@@ -539,7 +555,7 @@ Status Context::Impl::search(const SearchDesc& d, Match* matches, const std::sto
     RC_TRY(dev(d_items, items.size() * sizeof(int4)));
     std::memcpy(h_items.get<int4>(), items.data(), items.size() * sizeof(int4));
   }
-  const int ka = tc_ka(patch);
+  const int ka = tc_ka(patch, half);
   if (tiles > 0) {
     RC_TRY(dev(d_slot_query, static_cast<std::size_t>(slots) * 4));
     RC_TRY(dev(d_bbox, static_cast<std::size_t>(tiles) * sizeof(int4)));
@@ -580,12 +596,13 @@ Status Context::Impl::search(const SearchDesc& d, Match* matches, const std::sto
   RC_CUDA(cudaEventRecord(ev0, stream), "event");
   if (tiles > 0) {
     RC_CUDA(
-        launch_query_features(lv, sd, d_slot_query.get<std::int32_t>(), slots, d_feat.get<std::uint32_t>(),
-                              d_na.get<float>(), d_slot_win.get<int4>(), stream),
+        launch_query_features(lv, sd, d_slot_query.get<std::int32_t>(), slots, half,
+                              d_feat.get<std::uint32_t>(), d_na.get<float>(), d_slot_win.get<int4>(), stream),
         "query features");
-    RC_CUDA(launch_tc_search(lv, sd, d_feat.get<std::uint32_t>(), d_na.get<float>(), d_slot_win.get<int4>(),
-                             d_bbox.get<int4>(), tiles, splits, d_part.get<TopEntry>(), stream),
-            "tensor-core search");
+    RC_CUDA(
+        launch_tc_search(lv, sd, half, d_feat.get<std::uint32_t>(), d_na.get<float>(), d_slot_win.get<int4>(),
+                         d_bbox.get<int4>(), tiles, splits, d_part.get<TopEntry>(), stream),
+        "tensor-core search");
     RC_CUDA(launch_rerank(lv, sd, d_slot_query.get<std::int32_t>(), slots, d_part.get<TopEntry>(), splits,
                           stream),
             "re-rank");
@@ -777,7 +794,7 @@ void Context::release() {
 }
 
 const char* Context::path_name() const {
-  return impl_->tc ? "tensor_tf32" : "exact_simt";
+  return !impl_->tc ? "exact_simt" : impl_->half ? "tensor_f16" : "tensor_tf32";
 }
 const std::string& Context::device_name() const {
   return impl_->name;

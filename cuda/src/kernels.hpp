@@ -32,6 +32,11 @@ struct Query {
 struct LevelData {
   const float4* ex4 = nullptr;         // RGB0 per pixel, the values the CPU reference uses
   const std::uint32_t* exb = nullptr;  // TF32 bits of (colour - mean), RGB interleaved
+  // The same values as FP16, as words of two halves: exh0 word j = halves (2j, 2j+1), exh1 word j =
+  // halves (2j+1, 2j+2), so that any two neighbouring halves are one aligned word of one of them.
+  // Both end with kHalfPad padding halves of zeros.
+  const std::uint32_t* exh0 = nullptr;
+  const std::uint32_t* exh1 = nullptr;
   const float4* cand = nullptr;  // per full-patch centre: patch mean of (colour - mean), Σ(colour - mean)²
   const std::uint8_t* valid = nullptr;
   const float* xs = nullptr;  // normalized coordinate of each column / row
@@ -80,21 +85,40 @@ cudaError_t launch_rerank(const LevelData& lv, const SearchData& sd, const std::
 cudaError_t launch_finalize(const unsigned long long* best, Match* out, int count, cudaStream_t stream);
 
 // ---- tensor-core ranking -------------------------------------------------------------------
-// Padded patch dimension (multiple of 8) and row length of a query's feature vector.
+// Two element types rank the candidates, with the same 11 significant bits: TF32 (m16n8k8, one
+// feature per word) and FP16 (m16n8k16, two per word, twice the tensor-core rate).
+constexpr int kHalfPad = 1024;  // halves of padding after exh0 / exh1 (tile rows read past the end)
+
+// TF32: the patch dimension padded to a multiple of 8 features.
 __host__ __device__ constexpr int tc_d8(int patch) {
   return (3 * patch * patch + 7) / 8 * 8;
 }
-__host__ __device__ constexpr int tc_ka(int patch) {
-  return tc_d8(patch) + kExtra;
+// FP16: each patch row of 3·patch halves padded to an even count (pairs never straddle rows),
+// then the whole to a multiple of 16 halves.
+__host__ __device__ constexpr int tc_row_halves(int patch) {
+  return 3 * patch + (3 * patch & 1);
 }
-std::size_t tc_shared_bytes(int patch);
+__host__ __device__ constexpr int tc_k16(int patch) {
+  return (patch * tc_row_halves(patch) + 15) / 16 * 16;
+}
+// Words of a query's main features (a multiple of 8 either way: one k step is 8 words), and the
+// whole feature row with the kExtra TF32 words of the mean/spatial terms.
+__host__ __device__ constexpr int tc_main_words(int patch, bool half) {
+  return half ? tc_k16(patch) / 2 : tc_d8(patch);
+}
+__host__ __device__ constexpr int tc_ka(int patch, bool half) {
+  return tc_main_words(patch, half) + kExtra;
+}
+std::size_t tc_shared_bytes(int patch, bool half);
 // Whether this build has the tensor-core kernel for the device's compute capability.
 bool tc_compiled_for(int cc_major, int cc_minor);
-cudaError_t tc_configure(int patch);
+cudaError_t tc_configure(int patch, bool half);
+cudaError_t launch_prepare_half(const float* rgb, int pixels, float m0, float m1, float m2,
+                                std::uint32_t* exh0, std::uint32_t* exh1, cudaStream_t stream);
 cudaError_t launch_query_features(const LevelData& lv, const SearchData& sd, const std::int32_t* slot_query,
-                                  int slots, std::uint32_t* feat, float* na, int4* slot_win,
+                                  int slots, bool half, std::uint32_t* feat, float* na, int4* slot_win,
                                   cudaStream_t stream);
-cudaError_t launch_tc_search(const LevelData& lv, const SearchData& sd, const std::uint32_t* feat,
+cudaError_t launch_tc_search(const LevelData& lv, const SearchData& sd, bool half, const std::uint32_t* feat,
                              const float* na, const int4* slot_win, const int4* bbox, int tiles, int splits,
                              TopEntry* part, cudaStream_t stream);
 

@@ -8,6 +8,8 @@
 // for bit to the CPU's, and so is the arg-min under the shared tie rule: the winner is the
 // smallest (cost, index) pair, which a 64-bit atomicMin on (cost bits << 32 | index) finds in any
 // order because non-negative floats order like their bit patterns.
+#include <cuda_fp16.h>
+
 #include <cfloat>
 
 #include "kernels.hpp"
@@ -108,6 +110,20 @@ __global__ void prepare_exemplar(const float* rgb, int pixels, float m0, float m
     exb[3 * i] = tf32_bits(r - m0);
     exb[3 * i + 1] = tf32_bits(g - m1);
     exb[3 * i + 2] = tf32_bits(b - m2);
+  }
+}
+
+// The FP16 copies of (colour − level mean) for the tensor-core ranking: H0 = the values, H1 = the
+// same one half earlier (H1[k] = H0[k + 1]); see LevelData::exh0.
+__global__ void prepare_half(const float* rgb, int pixels, float m0, float m1, float m2, __half* h0,
+                             __half* h1) {
+  const int i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i >= pixels) return;
+  const float v[3] = {rgb[3 * i] - m0, rgb[3 * i + 1] - m1, rgb[3 * i + 2] - m2};
+  for (int c = 0; c < 3; ++c) {
+    const __half x = __float2half_rn(v[c]);
+    h0[3 * i + c] = x;
+    if (3 * i + c > 0) h1[3 * i + c - 1] = x;
   }
 }
 
@@ -271,6 +287,18 @@ __global__ void vote(const float4* ex4, int ew, int radius, float* out, int ow, 
 }
 
 }  // namespace
+
+cudaError_t launch_prepare_half(const float* rgb, int pixels, float m0, float m1, float m2,
+                                std::uint32_t* exh0, std::uint32_t* exh1, cudaStream_t stream) {
+  if (pixels <= 0) return cudaSuccess;
+  const std::size_t bytes = (3ull * pixels + kHalfPad) * 2;
+  cudaError_t e = cudaMemsetAsync(exh0, 0, bytes, stream);
+  if (e == cudaSuccess) e = cudaMemsetAsync(exh1, 0, bytes, stream);
+  if (e != cudaSuccess) return e;
+  prepare_half<<<(pixels + 255) / 256, 256, 0, stream>>>(
+      rgb, pixels, m0, m1, m2, reinterpret_cast<__half*>(exh0), reinterpret_cast<__half*>(exh1));
+  return cudaGetLastError();
+}
 
 cudaError_t launch_prepare_exemplar(const float* rgb, int pixels, float m0, float m1, float m2, float4* ex4,
                                     std::uint32_t* exb, bool tf32, cudaStream_t stream) {

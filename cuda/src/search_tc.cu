@@ -1,7 +1,9 @@
 // The tensor-core ranking of the M-step (compute capability 8.0+): for 128 sites at a time, the
-// TF32 distance to every candidate of their windows' union, keeping each site's best few for the
-// exact re-rank (search_exact.cu). It never decides a match itself, so its rounding can only cost a
-// miss when the true winner falls out of every block's kept set.
+// TF32 or FP16 distance to every candidate of their windows' union, keeping each site's best few
+// for the exact re-rank (search_exact.cu). It never decides a match itself, so its rounding can
+// only cost a miss when the true winner falls out of every block's kept set. FP16 has TF32's 11
+// significant bits (the values are colour differences in [-1, 1], far from FP16's limits) and
+// twice its tensor-core rate; its patch rows are padded to whole pairs of halves.
 //
 // The distance is expanded as cost/μ = na + nc − 2·(ã·b' + u·v):
 //   b' = exemplar − level mean, as TF32, read straight from an exemplar row tile in shared memory
@@ -15,6 +17,7 @@
 //   na, nc = the remaining per-site and per-candidate constants, in FP32.
 // Each warp computes a 64x64 block with mma.sync m16n8k8 and keeps, per thread and site, its two
 // best (cost, index) pairs; at the end the block keeps the best kTopK of each site.
+#include <cuda_fp16.h>
 #include <math_constants.h>
 
 #include <cfloat>
@@ -25,12 +28,14 @@ namespace retarget_cuda::detail {
 namespace {
 
 constexpr int kThreads = 256;
-constexpr int kFixedPatch = 7;  // the default patch size gets its own, fully unrolled kernel
+constexpr int kFixedPatch = 7;    // the default patch size gets its own, fully unrolled kernel
 constexpr int kLdx = kTileN + 8;  // row stride of the extra B slots (conflict-free fragment loads)
 
 // Shared-memory layout, the same on host and device.
 struct TcLayout {
   int lda, rs, wpix;  // A row stride (words), B tile row stride (words), pixels per B tile row
+  int copy_words;     // one copy of a B tile (FP16 keeps two: aligned and shifted by one half)
+  int buf_words;      // one of the two B buffers
   size_t b_off, bx_off, ncmu_off, lohi_off, na_off, win_off, f_off, total;
 };
 
@@ -38,13 +43,17 @@ __host__ __device__ inline size_t align16(size_t v) {
   return (v + 15) / 16 * 16;
 }
 
-__host__ __device__ inline TcLayout tc_layout(int patch) {
+__host__ __device__ inline TcLayout tc_layout(int patch, bool half) {
   TcLayout L{};
-  L.lda = tc_ka(patch) + 4;  // ≡ 4 (mod 8) words: the 8x4 fragment reads hit 32 distinct banks
+  L.lda = tc_ka(patch, half) + 4;  // ≡ 4 (mod 8) words: the 8x4 fragment reads hit 32 distinct banks
   L.wpix = kTileN + patch - 1;
-  L.rs = 3 * L.wpix;
+  // FP16 rows hold at least one half more than the tile's 3·wpix, so that the last candidate's
+  // padding pair stays inside the row; every word is loaded (finite) and meets a zero in A.
+  L.rs = half ? (3 * L.wpix + 3) / 2 : 3 * L.wpix;
+  L.copy_words = patch * L.rs;
+  L.buf_words = half ? 2 * L.copy_words : L.copy_words;
   const size_t a_bytes = static_cast<size_t>(kTileM) * L.lda * 4;
-  const size_t b_bytes = 2ull * patch * L.rs * 4;
+  const size_t b_bytes = 2ull * L.buf_words * 4;
   L.b_off = align16(a_bytes);
   // The final merge reuses A and B: kTileM rows of 32 entries.
   const size_t ab = L.b_off + align16(b_bytes);
@@ -55,7 +64,7 @@ __host__ __device__ inline TcLayout tc_layout(int patch) {
   L.na_off = L.lohi_off + align16(2ull * kTileM * sizeof(int2));
   L.win_off = L.na_off + align16(kTileM * 4);
   L.f_off = L.win_off + align16(kTileM * sizeof(int4));
-  L.total = L.f_off + align16(static_cast<size_t>(tc_d8(patch)) * 4);
+  L.total = L.f_off + align16(static_cast<size_t>(tc_main_words(patch, half)) * 4);
   return L;
 }
 
@@ -103,20 +112,31 @@ __device__ __forceinline__ void mma(float* c, unsigned a0, unsigned a1, unsigned
       : "+f"(c[0]), "+f"(c[1]), "+f"(c[2]), "+f"(c[3])
       : "r"(a0), "r"(a1), "r"(a2), "r"(a3), "r"(b0), "r"(b1));
 }
+// The FP16 step over the same 8 words: m16n8k16, whose fragments are the TF32 ones with two
+// halves per word (and the same accumulator layout).
+__device__ __forceinline__ void mma_f16(float* c, unsigned a0, unsigned a1, unsigned a2, unsigned a3,
+                                        unsigned b0, unsigned b1) {
+  asm("mma.sync.aligned.m16n8k16.row.col.f32.f16.f16.f32 {%0,%1,%2,%3}, {%4,%5,%6,%7}, {%8,%9}, "
+      "{%0,%1,%2,%3};\n"
+      : "+f"(c[0]), "+f"(c[1]), "+f"(c[2]), "+f"(c[3])
+      : "r"(a0), "r"(a1), "r"(a2), "r"(a3), "r"(b0), "r"(b1));
+}
 
 #endif
 
 // One block per (tile of 128 slots, split); the split takes every splits-th row segment of the
 // tile's union window. Row segments are double-buffered through cp.async. kPatch > 0 fixes the
 // patch size at compile time (the default 7): the k loop then unrolls whole and the compiler can
-// load the next fragments while the tensor cores work; 0 reads it from the level.
-template <int kPatch>
+// load the next fragments while the tensor cores work; 0 reads it from the level. kHalf: FP16
+// features (m16n8k16) instead of TF32.
+template <int kPatch, bool kHalf>
 __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
 #if defined(__CUDA_ARCH__) && __CUDA_ARCH__ >= 800
   extern __shared__ __align__(16) unsigned char smem[];
   const LevelData& lv = p.lv;
-  const int P = kPatch > 0 ? kPatch : lv.patch, r = P / 2, d = 3 * P * P, d8 = tc_d8(P), ka = tc_ka(P);
-  const TcLayout L = tc_layout(P);
+  const int P = kPatch > 0 ? kPatch : lv.patch, r = P / 2, d = 3 * P * P;
+  const int mw = tc_main_words(P, kHalf), ka = tc_ka(P, kHalf);
+  const TcLayout L = tc_layout(P, kHalf);
   std::uint32_t* sA = reinterpret_cast<std::uint32_t*>(smem);
   std::uint32_t* sB = reinterpret_cast<std::uint32_t*>(smem + L.b_off);
   std::uint32_t* sBx = reinterpret_cast<std::uint32_t*>(smem + L.bx_off);
@@ -146,7 +166,13 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
       sNa[i] = p.na[tile * kTileM + i];
       sWin[i] = p.slot_win[tile * kTileM + i];
     }
-    for (int k = tid; k < d8; k += kThreads) sF[k] = k < d ? (k / (3 * P)) * L.rs + k % (3 * P) : 0;
+    // Word offset of main feature word k in a candidate's patch (0 for padding, where A is 0).
+    if constexpr (kHalf) {
+      const int pairs = tc_row_halves(P) / 2;
+      for (int k = tid; k < mw; k += kThreads) sF[k] = k < P * pairs ? (k / pairs) * L.rs + k % pairs : 0;
+    } else {
+      for (int k = tid; k < mw; k += kThreads) sF[k] = k < d ? (k / (3 * P)) * L.rs + k % (3 * P) : 0;
+    }
     if (tid == 0) sStop = 0;
   }
   cp_async_commit();
@@ -154,16 +180,27 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
   // Issues the copies of row segment `item` into buffer `buf`.
   auto issue = [&](int item, int buf) {
     const int y = bb.y + item / segs, x0 = bb.x + (item % segs) * kTileN;
-    std::uint32_t* dst = sB + buf * P * L.rs;
-    const int total = P * L.wpix;
-    for (int i = tid; i < total; i += kThreads) {
-      const int dy = i / L.wpix, px = i - dy * L.wpix;
-      const int ex = min(x0 - r + px, lv.ew - 1);
-      const std::uint32_t* src = lv.exb + (static_cast<size_t>(y - r + dy) * lv.ew + ex) * 3;
-      std::uint32_t* o = dst + dy * L.rs + 3 * px;
-      cp_async4(o, src);
-      cp_async4(o + 1, src + 1);
-      cp_async4(o + 2, src + 2);
+    std::uint32_t* dst = sB + buf * L.buf_words;
+    if constexpr (kHalf) {
+      // Copy c, word m of row dy = halves (2m + c, 2m + c + 1) of the row: from exh0 when the
+      // first is even, else from exh1. Rows run past the tile into the next pixels (finite).
+      const int total = 2 * L.copy_words;
+      for (int i = tid; i < total; i += kThreads) {
+        const int c = i / L.copy_words, rem = i - c * L.copy_words, dy = rem / L.rs, m = rem - dy * L.rs;
+        const size_t h0 = (static_cast<size_t>(y - r + dy) * lv.ew + (x0 - r)) * 3 + 2 * m + c;
+        cp_async4(dst + i, (h0 & 1) ? lv.exh1 + (h0 - 1) / 2 : lv.exh0 + h0 / 2);
+      }
+    } else {
+      const int total = P * L.wpix;
+      for (int i = tid; i < total; i += kThreads) {
+        const int dy = i / L.wpix, px = i - dy * L.wpix;
+        const int ex = min(x0 - r + px, lv.ew - 1);
+        const std::uint32_t* src = lv.exb + (static_cast<size_t>(y - r + dy) * lv.ew + ex) * 3;
+        std::uint32_t* o = dst + dy * L.rs + 3 * px;
+        cp_async4(o, src);
+        cp_async4(o + 1, src + 1);
+        cp_async4(o + 2, src + 2);
+      }
     }
   };
 
@@ -230,22 +267,32 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
         for (int e = 0; e < 4; ++e) acc[i][j][e] = 0.0f;
 
     const std::uint32_t* Ab = sA + (wm * 64 + g) * L.lda + tq;
-    const std::uint32_t* Bb = sB + buf * P * L.rs + 3 * (wn * 64 + g);
-#pragma unroll(kPatch > 0 ? tc_d8(kPatch) / 8 : 1)
-    for (int k0 = 0; k0 < d8; k0 += 8) {
+    // Candidate n = wn·64 + g + 8j starts at half 3n of a tile row: in FP16 an odd start reads
+    // the shifted copy, one half earlier, so that every pair is one aligned word.
+    const std::uint32_t* Bb =
+        kHalf ? sB + buf * L.buf_words + (g & 1) * L.copy_words + 96 * wn + (3 * g - (g & 1)) / 2
+              : sB + buf * L.buf_words + 3 * (wn * 64 + g);
+    constexpr int kStepJ = kHalf ? 12 : 24;  // words between candidates n and n + 8
+#pragma unroll(kPatch > 0 ? tc_main_words(kPatch, kHalf) / 8 : 1)
+    for (int k0 = 0; k0 < mw; k0 += 8) {
       const int f0 = sF[k0 + tq], f1 = sF[k0 + tq + 4];
       unsigned b[8][2];
 #pragma unroll
       for (int j = 0; j < 8; ++j) {
-        b[j][0] = Bb[f0 + 24 * j];
-        b[j][1] = Bb[f1 + 24 * j];
+        b[j][0] = Bb[f0 + kStepJ * j];
+        b[j][1] = Bb[f1 + kStepJ * j];
       }
 #pragma unroll
       for (int i = 0; i < 4; ++i) {
         const std::uint32_t* a = Ab + 16 * i * L.lda + k0;
         const unsigned a0 = a[0], a1 = a[8 * L.lda], a2 = a[4], a3 = a[8 * L.lda + 4];
 #pragma unroll
-        for (int j = 0; j < 8; ++j) mma(acc[i][j], a0, a1, a2, a3, b[j][0], b[j][1]);
+        for (int j = 0; j < 8; ++j) {
+          if constexpr (kHalf)
+            mma_f16(acc[i][j], a0, a1, a2, a3, b[j][0], b[j][1]);
+          else
+            mma(acc[i][j], a0, a1, a2, a3, b[j][0], b[j][1]);
+        }
       }
     }
 #pragma unroll
@@ -259,7 +306,7 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
       }
 #pragma unroll
       for (int i = 0; i < 4; ++i) {
-        const std::uint32_t* a = Ab + 16 * i * L.lda + d8 + 8 * e2;
+        const std::uint32_t* a = Ab + 16 * i * L.lda + mw + 8 * e2;
         const unsigned a0 = a[0], a1 = a[8 * L.lda], a2 = a[4], a3 = a[8 * L.lda + 4];
 #pragma unroll
         for (int j = 0; j < 8; ++j) mma(acc[i][j], a0, a1, a2, a3, b[j][0], b[j][1]);
@@ -329,13 +376,13 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
 // Centred TF32 features of each slot's site, its extra slots (hi, hi, lo of u) and its constant
 // na; padding slots get zeros and an empty window. The sums are taken by one thread in a fixed
 // order so that the ranking, and hence the kept candidates, are the same on every run.
-__global__ void query_features(LevelData lv, SearchData sd, const std::int32_t* slot_query,
+__global__ void query_features(LevelData lv, SearchData sd, const std::int32_t* slot_query, bool half,
                                std::uint32_t* feat, float* na, int4* slot_win) {
 #if defined(__CUDA_ARCH__) && __CUDA_ARCH__ >= 800
   __shared__ float a[kMaxPart * 3];
   __shared__ float mean[3];
   const int slot = blockIdx.x, P = lv.patch, r = P / 2, n = P * P, d = 3 * n;
-  const int d8 = tc_d8(P), ka = tc_ka(P);
+  const int mw = tc_main_words(P, half), ka = tc_ka(P, half);
   std::uint32_t* row = feat + static_cast<size_t>(slot) * ka;
   const int qi = slot_query[slot];
   if (qi < 0) {
@@ -370,7 +417,7 @@ __global__ void query_features(LevelData lv, SearchData sd, const std::int32_t* 
     const float cx = s.cx - lv.xc, cy = s.cy - lv.yc;
     na[slot] = sq + sd.omega * (fn * (cx * cx + cy * cy) + s.spread);
     const float u[5] = {fn * mean[0], fn * mean[1], fn * mean[2], sd.omega * fn * cx, sd.omega * fn * cy};
-    std::uint32_t* x = row + d8;
+    std::uint32_t* x = row + mw;
     for (int j = 0; j < 5; ++j) {
       const unsigned hi = tf32(u[j]);
       x[j] = hi;
@@ -381,19 +428,33 @@ __global__ void query_features(LevelData lv, SearchData sd, const std::int32_t* 
     slot_win[slot] = make_int4(qr.win.x0, qr.win.y0, qr.win.x1, qr.win.y1);
   }
   __syncthreads();
-  for (int k = threadIdx.x; k < d8; k += blockDim.x) row[k] = k < d ? tf32(a[k] - mean[k % 3]) : 0u;
+  if (half) {
+    // Patch row dy fills halves dy·E .. dy·E + 3P − 1 of E = tc_row_halves(P); the rest are 0.
+    const int E = tc_row_halves(P);
+    for (int w = threadIdx.x; w < mw; w += blockDim.x) {
+      float v[2];
+      for (int e = 0; e < 2; ++e) {
+        const int h = 2 * w + e, dy = h / E, c = h - dy * E, k = dy * 3 * P + c;
+        v[e] = dy < P && c < 3 * P ? a[k] - mean[k % 3] : 0.0f;
+      }
+      const __half2 pair = __floats2half2_rn(v[0], v[1]);  // .x (the lower half) = v[0]
+      row[w] = *reinterpret_cast<const std::uint32_t*>(&pair);
+    }
+  } else {
+    for (int k = threadIdx.x; k < mw; k += blockDim.x) row[k] = k < d ? tf32(a[k] - mean[k % 3]) : 0u;
+  }
 #endif
 }
 
 }  // namespace
 
-std::size_t tc_shared_bytes(int patch) {
-  return tc_layout(patch).total;
+std::size_t tc_shared_bytes(int patch, bool half) {
+  return tc_layout(patch, half).total;
 }
 
 bool tc_compiled_for(int cc_major, int cc_minor) {
   cudaFuncAttributes attr{};
-  if (cudaFuncGetAttributes(&attr, tc_search<0>) != cudaSuccess) {
+  if (cudaFuncGetAttributes(&attr, tc_search<0, false>) != cudaSuccess) {
     cudaGetLastError();
     return false;
   }
@@ -403,22 +464,22 @@ bool tc_compiled_for(int cc_major, int cc_minor) {
   return cc_major >= 8 && attr.binaryVersion >= 80 && attr.ptxVersion >= 80;
 }
 
-cudaError_t tc_configure(int patch) {
-  const int bytes = static_cast<int>(tc_shared_bytes(patch));
-  if (patch == kFixedPatch)
-    return cudaFuncSetAttribute(tc_search<kFixedPatch>, cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
-  return cudaFuncSetAttribute(tc_search<0>, cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
+cudaError_t tc_configure(int patch, bool half) {
+  const int bytes = static_cast<int>(tc_shared_bytes(patch, half));
+  const auto kernel = half ? (patch == kFixedPatch ? tc_search<kFixedPatch, true> : tc_search<0, true>)
+                           : (patch == kFixedPatch ? tc_search<kFixedPatch, false> : tc_search<0, false>);
+  return cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
 }
 
 cudaError_t launch_query_features(const LevelData& lv, const SearchData& sd, const std::int32_t* slot_query,
-                                  int slots, std::uint32_t* feat, float* na, int4* slot_win,
+                                  int slots, bool half, std::uint32_t* feat, float* na, int4* slot_win,
                                   cudaStream_t stream) {
   if (slots <= 0) return cudaSuccess;
-  query_features<<<slots, 64, 0, stream>>>(lv, sd, slot_query, feat, na, slot_win);
+  query_features<<<slots, 64, 0, stream>>>(lv, sd, slot_query, half, feat, na, slot_win);
   return cudaGetLastError();
 }
 
-cudaError_t launch_tc_search(const LevelData& lv, const SearchData& sd, const std::uint32_t* feat,
+cudaError_t launch_tc_search(const LevelData& lv, const SearchData& sd, bool half, const std::uint32_t* feat,
                              const float* na, const int4* slot_win, const int4* bbox, int tiles, int splits,
                              TopEntry* part, cudaStream_t stream) {
   if (tiles <= 0) return cudaSuccess;
@@ -436,10 +497,10 @@ cudaError_t launch_tc_search(const LevelData& lv, const SearchData& sd, const st
   a.part = part;
   a.stop = sd.stop;
   const dim3 grid(tiles, splits);
-  if (lv.patch == kFixedPatch)
-    tc_search<kFixedPatch><<<grid, kThreads, tc_shared_bytes(lv.patch), stream>>>(a);
-  else
-    tc_search<0><<<grid, kThreads, tc_shared_bytes(lv.patch), stream>>>(a);
+  const std::size_t bytes = tc_shared_bytes(lv.patch, half);
+  const auto kernel = half ? (lv.patch == kFixedPatch ? tc_search<kFixedPatch, true> : tc_search<0, true>)
+                           : (lv.patch == kFixedPatch ? tc_search<kFixedPatch, false> : tc_search<0, false>);
+  kernel<<<grid, kThreads, bytes, stream>>>(a);
   return cudaGetLastError();
 }
 

@@ -34,7 +34,7 @@ void run_sizes(const std::vector<Size>& sizes, const CaseOptions& opt, const cha
                std::uint32_t seed) {
   CUDA_BACKEND_OR_SKIP(probe, {});
   auto cpu = retarget::make_cpu_backend();
-  for (SearchPath path : {SearchPath::exact_simt, SearchPath::automatic}) {
+  for (SearchPath path : {SearchPath::exact_simt, SearchPath::tensor_tf32, SearchPath::automatic}) {
     CUDA_BACKEND_OR_SKIP(gpu, path_options(path));
     for (const Size& s : sizes) {
       const NnCase c = make_case(s.ew, s.eh, s.w, s.h, s.patch, seed++, opt);
@@ -123,22 +123,26 @@ TEST(CudaSearch, WindowsWithoutValidCandidates) {
 // for at least 99.9% of the sites.
 TEST(CudaSearch, TensorPathIsExactOnPhotoSizedLevel) {
   CUDA_BACKEND_OR_SKIP(exact, path_options(SearchPath::exact_simt));
-  CUDA_BACKEND_OR_SKIP(tc, path_options(SearchPath::tensor_tf32));
   const Image photo = real_photo(400, 267);
   CaseOptions o;
   o.photo_source = photo.empty() ? nullptr : &photo;
   o.counts = true;
   o.prev = 1.0;
-  for (bool windows : {false, true}) {
-    o.windows = windows;
-    const NnCase c = make_case(400, 267, 200, 267, 7, 81, o);
-    const std::vector<Match> ref = search(*exact, c);
-    const std::vector<Match> got = search(*tc, c);
-    const Agreement a = agree(ref, got);
-    if (std::string(path_of(*tc)) != "tensor_tf32") GTEST_SKIP() << "the tensor-core path does not run here";
-    std::printf("[ tensor vs exact %s ] %s\n", windows ? "windows" : "full   ", describe(a).c_str());
-    EXPECT_GE(a.fraction_1e5(), 0.999);
-    EXPECT_LE(a.sum_rel(), 1e-4);
+  for (SearchPath path : {SearchPath::tensor_tf32, SearchPath::tensor_f16}) {
+    CUDA_BACKEND_OR_SKIP(tc, path_options(path));
+    for (bool windows : {false, true}) {
+      o.windows = windows;
+      const NnCase c = make_case(400, 267, 200, 267, 7, 81, o);
+      const std::vector<Match> ref = search(*exact, c);
+      const std::vector<Match> got = search(*tc, c);
+      const Agreement a = agree(ref, got);
+      const std::string name = path_of(*tc);
+      if (name == "exact_simt") GTEST_SKIP() << "the tensor-core path does not run here";
+      std::printf("[ %s vs exact %s ] %s\n", name.c_str(), windows ? "windows" : "full   ",
+                  describe(a).c_str());
+      EXPECT_GE(a.fraction_1e5(), 0.999);
+      EXPECT_LE(a.sum_rel(), 1e-4);
+    }
   }
 }
 

@@ -222,7 +222,7 @@ struct VoteRequest {
 // What a backend says about its work, for reports and the editor (the CPU reference: nothing).
 struct BackendLevelReport {
   int exemplar_width = 0, exemplar_height = 0;
-  std::string path;             // how the search ran, e.g. "tensor_tf32", "exact_simt", "cpu"
+  std::string path;             // how the search ran, e.g. "tensor_f16", "exact_simt", "cpu"
   double search_device_ms = 0;  // device time of the search kernels
   double search_ms = 0, vote_ms = 0, setup_ms = 0;  // host time inside the calls
   double search_tflops = 0;                         // effective rate of the distance computation

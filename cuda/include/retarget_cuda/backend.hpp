@@ -43,7 +43,7 @@ retarget::BackendFactory backend_factory(BackendOptions options = {});
 // What a CUDA backend did, per level (begin_level opens a new entry).
 struct LevelStats {
   int exemplar_width = 0, exemplar_height = 0;
-  std::string path;  // "tensor_tf32", "exact_simt" or "cpu" (after an out-of-memory fallback)
+  std::string path;  // "tensor_f16", "tensor_tf32", "exact_simt" or "cpu" (after an out-of-memory fallback)
   Stats counters;    // the context's counters for this level
 };
 struct BackendStats {

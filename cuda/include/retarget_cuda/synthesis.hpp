@@ -82,8 +82,10 @@ struct VoteDesc {
 //                distance (mma.sync) over the window, and the best few of each are re-ranked
 //                exactly as above; border sites and windows with no valid candidate use exact_simt.
 //                Needs compute capability 8.0 and patches up to 7x7 (shared memory).
-//  automatic:    tensor_tf32 where it can run, else exact_simt.
-enum class SearchPath { automatic, exact_simt, tensor_tf32 };
+//  tensor_f16:   the same with FP16 features (m16n8k16): the same 11 significant bits as TF32 at
+//                twice the tensor-core rate; the exact re-rank still decides.
+//  automatic:    tensor_f16 where it can run, else exact_simt.
+enum class SearchPath { automatic, exact_simt, tensor_tf32, tensor_f16 };
 
 struct ContextOptions {
   int device = 0;
@@ -119,7 +121,7 @@ class Context {
 
   // Frees the pools (the next call allocates again).
   void release();
-  // "tensor_tf32" or "exact_simt": the path the M-step takes for interior sites at this level.
+  // "tensor_f16", "tensor_tf32" or "exact_simt": the M-step's path for interior sites at this level.
   const char* path_name() const;
   const std::string& device_name() const;
   const Stats& stats() const;
