@@ -288,14 +288,33 @@ void Pipeline::run_until(Stage last, const JobControl& job, const PreviewSink& p
   const int synthesis = static_cast<int>(Stage::synthesis);
   if (static_cast<int>(last) >= synthesis && needs(Stage::synthesis) && !stats_[synthesis].valid)
     start_backend();
+  // The smoothing depends on the photo alone and is partly serial (its preconditioner): it runs
+  // on another thread beside texture, T-mask and significance. Its progress is not reported (one
+  // thread reports); its time is its own, so stage times may add up to more than the wall time.
+  const int smoothing = static_cast<int>(Stage::smoothing);
+  std::future<std::pair<Image, double>> smoothed;
+  if (static_cast<int>(last) >= smoothing && needs(Stage::smoothing) && !stats_[smoothing].valid)
+    smoothed = std::async(std::launch::async, [this, quiet = JobControl{job.stop, {}}] {
+      const auto start = std::chrono::steady_clock::now();
+      Image out = smooth_structure(photo_f32_, options_.smoothing, quiet);
+      return std::pair(
+          std::move(out),
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    });
   for (int i = 0; i <= static_cast<int>(last); ++i) {
     const Stage s = static_cast<Stage>(i);
     if (!needs(s) || stats_[i].valid) continue;
     job.check_cancel();
     const auto start = std::chrono::steady_clock::now();
-    run_stage(s, job, preview);
-    stats_[i].last_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    if (s == Stage::smoothing) {
+      auto [image, ms] = smoothed.get();  // rethrows its error
+      results_.smoothed = share(std::move(image));
+      stats_[i].last_ms = ms;
+    } else {
+      run_stage(s, job, preview);
+      stats_[i].last_ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    }
     stats_[i].runs += 1;
     stats_[i].valid = true;
   }
@@ -368,10 +387,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       results_.significance = share(std::move(significance));
       break;
     }
-    case Stage::smoothing: {
-      results_.smoothed = share(smooth_structure(photo_f32_, options_.smoothing, job));
-      break;
-    }
+    case Stage::smoothing: break;  // run_until runs it beside the analysis
     case Stage::plan: {
       static constexpr Method kPlanMethod[] = {Method::scale, Method::crop, Method::seam, Method::multiop,
                                                Method::multiop};
