@@ -291,10 +291,17 @@ void Pipeline::run_until(Stage last, const JobControl& job, const PreviewSink& p
   // The smoothing depends on the photo alone and is partly serial (its preconditioner): it runs
   // on another thread beside texture, T-mask and significance. Its progress is not reported (one
   // thread reports); its time is its own, so stage times may add up to more than the wall time.
+  // If an earlier stage fails, the guard stops the smoothing before the future waits for it.
   const int smoothing = static_cast<int>(Stage::smoothing);
+  std::stop_source stop_smoothing;
+  const std::stop_callback forward_stop(job.stop, [&] { stop_smoothing.request_stop(); });
   std::future<std::pair<Image, double>> smoothed;
+  struct StopOnExit {
+    std::stop_source& source;
+    ~StopOnExit() { source.request_stop(); }
+  } const stop_on_exit{stop_smoothing};
   if (static_cast<int>(last) >= smoothing && needs(Stage::smoothing) && !stats_[smoothing].valid)
-    smoothed = std::async(std::launch::async, [this, quiet = JobControl{job.stop, {}}] {
+    smoothed = std::async(std::launch::async, [this, quiet = JobControl{stop_smoothing.get_token(), {}}] {
       const auto start = std::chrono::steady_clock::now();
       Image out = smooth_structure(photo_f32_, options_.smoothing, quiet);
       return std::pair(

@@ -413,7 +413,7 @@ Status Context::Impl::begin_level(const LevelDesc& d, const std::stop_token& sto
     }
     RC_TRY(dev(d_cand, npix * 16));
     if (tc_configured_patch != patch || tc_configured_half != half) {
-      RC_CUDA(tc_configure(patch, half), "tensor-core kernel configuration");
+      RC_CUDA(tc_configure(patch, half, smem_optin), "tensor-core kernel configuration");
       tc_configured_patch = patch;
       tc_configured_half = half;
     }

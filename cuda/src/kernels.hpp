@@ -112,7 +112,8 @@ __host__ __device__ constexpr int tc_ka(int patch, bool half) {
 std::size_t tc_shared_bytes(int patch, bool half);
 // Whether this build has the tensor-core kernel for the device's compute capability.
 bool tc_compiled_for(int cc_major, int cc_minor);
-cudaError_t tc_configure(int patch, bool half);
+cudaError_t tc_configure(int patch, bool half,
+                         std::size_t limit);  // limit: the device's opt-in shared memory
 cudaError_t launch_prepare_half(const float* rgb, int pixels, float m0, float m1, float m2,
                                 std::uint32_t* exh0, std::uint32_t* exh1, cudaStream_t stream);
 cudaError_t launch_query_features(const LevelData& lv, const SearchData& sd, const std::int32_t* slot_query,

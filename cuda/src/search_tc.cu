@@ -20,6 +20,7 @@
 #include <cuda_fp16.h>
 #include <math_constants.h>
 
+#include <algorithm>
 #include <cfloat>
 
 #include "kernels.hpp"
@@ -28,7 +29,8 @@ namespace retarget_cuda::detail {
 namespace {
 
 constexpr int kThreads = 256;
-constexpr int kFixedPatch = 7;    // the default patch size gets its own, fully unrolled kernel
+constexpr int kFixedPatch = 7;  // the default patch size gets its own, fully unrolled kernel
+static_assert(kFixedPatch == kMaxTcPatch, "the generic kernel serves the patches below kFixedPatch");
 constexpr int kLdx = kTileN + 8;  // row stride of the extra B slots (conflict-free fragment loads)
 
 // Shared-memory layout, the same on host and device.
@@ -437,7 +439,9 @@ __global__ void query_features(LevelData lv, SearchData sd, const std::int32_t* 
         const int h = 2 * w + e, dy = h / E, c = h - dy * E, k = dy * 3 * P + c;
         v[e] = dy < P && c < 3 * P ? a[k] - mean[k % 3] : 0.0f;
       }
-      const __half2 pair = __floats2half2_rn(v[0], v[1]);  // .x (the lower half) = v[0]
+      const __half2 pair =
+          __floats2half2_rn(fminf(fmaxf(v[0], -65504.0f), 65504.0f),
+                            fminf(fmaxf(v[1], -65504.0f), 65504.0f));  // .x (low half) = v[0]
       row[w] = *reinterpret_cast<const std::uint32_t*>(&pair);
     }
   } else {
@@ -464,8 +468,13 @@ bool tc_compiled_for(int cc_major, int cc_minor) {
   return cc_major >= 8 && attr.binaryVersion >= 80 && attr.ptxVersion >= 80;
 }
 
-cudaError_t tc_configure(int patch, bool half) {
-  const int bytes = static_cast<int>(tc_shared_bytes(patch, half));
+cudaError_t tc_configure(int patch, bool half, std::size_t limit) {
+  // The attribute belongs to the kernel, not to a context: the generic kernel (patches other than
+  // kFixedPatch) always gets the largest size it may need within the device's limit, so that
+  // contexts with other patch sizes never lower it for each other.
+  const std::size_t need = tc_shared_bytes(patch, half);
+  const int bytes = static_cast<int>(
+      patch == kFixedPatch ? need : std::max(need, std::min(tc_shared_bytes(kMaxTcPatch - 1, half), limit)));
   const auto kernel = half ? (patch == kFixedPatch ? tc_search<kFixedPatch, true> : tc_search<0, true>)
                            : (patch == kFixedPatch ? tc_search<kFixedPatch, false> : tc_search<0, false>);
   return cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);

@@ -228,3 +228,22 @@ TEST(Pipeline, MakesTheBackendBesideTheAnalysis) {
   q.run_until(Stage::significance, {});
   EXPECT_EQ(made.load(), 2);
 }
+
+// An earlier stage's error stops the smoothing that runs beside it; nothing half-done is kept, and
+// the next run after the correction computes every stage once.
+TEST(Pipeline, ErrorBesideTheSmoothingKeepsNothingHalfDone) {
+  Pipeline p(small_sample());
+  p.set_target(110, 90);
+  retarget::PipelineEdits bad;
+  bad.tmask = retarget::Image(7, 5, 1, retarget::SampleType::u8);  // not the photo's size
+  p.set_edits(bad);
+  EXPECT_THROW(p.run({}), retarget::Error);
+  EXPECT_FALSE(p.stats(Stage::smoothing).valid);
+  EXPECT_FALSE(p.results().smoothed);
+  p.set_edits({});
+  p.run({});
+  EXPECT_EQ(runs(p, Stage::smoothing), 1);
+  EXPECT_EQ(runs(p, Stage::tmask), 1);
+  ASSERT_TRUE(p.results().smoothed);
+  EXPECT_EQ(p.results().result->width(), 110);
+}
