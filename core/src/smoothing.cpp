@@ -56,6 +56,7 @@
 #include <sys/mman.h>
 #endif
 
+#include "band_sums.hpp"
 #include "cv_bridge.hpp"
 #include "retarget/error.hpp"
 
@@ -189,20 +190,12 @@ float dot_row(const float* a, const float* b, int n) {
   return s;
 }
 
-// Runs body(first_row, last_row) over bands of rows in parallel and returns the per-band partial
-// sums added in band order, so that results do not depend on the thread count or scheduling.
+// Runs body(first_row, last_row) over bands of kBandRows rows in parallel (detail::band_sums).
 template <int C, class Body>
 Sums<C> parallel_rows(int height, const Body& body) {
-  const int bands = (height + kBandRows - 1) / kBandRows;
-  std::vector<Sums<C>> partial(bands, Sums<C>{});
-  cv::parallel_for_(cv::Range(0, bands), [&](const cv::Range& r) {
-    for (int b = r.start; b < r.end; ++b)
-      partial[b] = body(b * kBandRows, std::min(height, (b + 1) * kBandRows));
-  });
-  Sums<C> total{};
-  for (const auto& s : partial)
-    for (int c = 0; c < C; ++c) total[c] += s[c];
-  return total;
+  return detail::band_sums<C>(
+      static_cast<std::size_t>(height), kBandRows,
+      [&](std::size_t y0, std::size_t y1) { return body(static_cast<int>(y0), static_cast<int>(y1)); });
 }
 
 // The reweighting step: couplings cx, cy = λ'·u·w from the current estimate ws.s.

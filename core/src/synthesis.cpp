@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "band_sums.hpp"
 #include "cv_bridge.hpp"
 #include "retarget/error.hpp"
 #include "synthesis_internal.hpp"
@@ -293,21 +294,11 @@ double site_distance(const Level& lv, const Image& out, const PatchSite& s, std:
   return colour + static_cast<double>(omega) * spatial;
 }
 
-// Runs body(first, last) over fixed bands of sites in parallel and adds the bands' sums in band
-// order: the energies are the same bits whatever the thread count (a 2048-px level has 350k sites,
-// 0.2 s of serial work per pass).
+// The energy sums over sites, in parallel bands of 2048 sites (detail::band_sums: the same bits
+// whatever the thread count; a 2048-px level has 350k sites, 0.2 s of serial work per pass).
 template <std::size_t N, class Body>
 std::array<double, N> sum_over_sites(std::size_t count, const Body& body) {
-  constexpr std::size_t kBand = 2048;
-  const std::size_t bands = (count + kBand - 1) / kBand;
-  std::vector<std::array<double, N>> partial(bands, std::array<double, N>{});
-  cv::parallel_for_(cv::Range(0, static_cast<int>(bands)), [&](const cv::Range& r) {
-    for (int b = r.start; b < r.end; ++b) partial[b] = body(b * kBand, std::min(count, (b + 1) * kBand));
-  });
-  std::array<double, N> total{};
-  for (const auto& p : partial)
-    for (std::size_t k = 0; k < N; ++k) total[k] += p[k];
-  return total;
+  return detail::band_sums<N>(count, 2048, body);
 }
 
 // Fixed groups of sites for the M-step (a seeded hash of the grid position, so neither the site

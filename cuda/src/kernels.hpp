@@ -88,6 +88,13 @@ cudaError_t launch_finalize(const unsigned long long* best, Match* out, int coun
 // Two element types rank the candidates, with the same 11 significant bits: TF32 (m16n8k8, one
 // feature per word) and FP16 (m16n8k16, two per word, twice the tensor-core rate).
 constexpr int kHalfPad = 1024;  // halves of padding after exh0 / exh1 (tile rows read past the end)
+#ifdef __CUDACC__
+// Clamps a feature to FP16's finite range: a float photo far outside [0, 1] must not rank with
+// infinities (the exact re-rank still decides).
+__device__ __forceinline__ float half_range(float v) {
+  return fminf(fmaxf(v, -65504.0f), 65504.0f);
+}
+#endif
 
 // TF32: the patch dimension padded to a multiple of 8 features.
 __host__ __device__ constexpr int tc_d8(int patch) {

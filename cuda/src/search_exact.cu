@@ -121,8 +121,7 @@ __global__ void prepare_half(const float* rgb, int pixels, float m0, float m1, f
   if (i >= pixels) return;
   const float v[3] = {rgb[3 * i] - m0, rgb[3 * i + 1] - m1, rgb[3 * i + 2] - m2};
   for (int c = 0; c < 3; ++c) {
-    // Clamped to FP16's range: a float photo far outside [0, 1] must not rank with infinities.
-    const __half x = __float2half_rn(fminf(fmaxf(v[c], -65504.0f), 65504.0f));
+    const __half x = __float2half_rn(half_range(v[c]));
     h0[3 * i + c] = x;
     if (3 * i + c > 0) h1[3 * i + c - 1] = x;
   }

@@ -439,15 +439,19 @@ __global__ void query_features(LevelData lv, SearchData sd, const std::int32_t* 
         const int h = 2 * w + e, dy = h / E, c = h - dy * E, k = dy * 3 * P + c;
         v[e] = dy < P && c < 3 * P ? a[k] - mean[k % 3] : 0.0f;
       }
-      const __half2 pair =
-          __floats2half2_rn(fminf(fmaxf(v[0], -65504.0f), 65504.0f),
-                            fminf(fmaxf(v[1], -65504.0f), 65504.0f));  // .x (low half) = v[0]
+      const __half2 pair = __floats2half2_rn(half_range(v[0]), half_range(v[1]));  // .x (low half) = v[0]
       row[w] = *reinterpret_cast<const std::uint32_t*>(&pair);
     }
   } else {
     for (int k = threadIdx.x; k < mw; k += blockDim.x) row[k] = k < d ? tf32(a[k] - mean[k % 3]) : 0u;
   }
 #endif
+}
+
+// The instance of tc_search for a patch size and element type.
+void (*tc_kernel(int patch, bool half))(TcArgs) {
+  if (patch == kFixedPatch) return half ? tc_search<kFixedPatch, true> : tc_search<kFixedPatch, false>;
+  return half ? tc_search<0, true> : tc_search<0, false>;
 }
 
 }  // namespace
@@ -475,9 +479,7 @@ cudaError_t tc_configure(int patch, bool half, std::size_t limit) {
   const std::size_t need = tc_shared_bytes(patch, half);
   const int bytes = static_cast<int>(
       patch == kFixedPatch ? need : std::max(need, std::min(tc_shared_bytes(kMaxTcPatch - 1, half), limit)));
-  const auto kernel = half ? (patch == kFixedPatch ? tc_search<kFixedPatch, true> : tc_search<0, true>)
-                           : (patch == kFixedPatch ? tc_search<kFixedPatch, false> : tc_search<0, false>);
-  return cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
+  return cudaFuncSetAttribute(tc_kernel(patch, half), cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
 }
 
 cudaError_t launch_query_features(const LevelData& lv, const SearchData& sd, const std::int32_t* slot_query,
@@ -507,9 +509,7 @@ cudaError_t launch_tc_search(const LevelData& lv, const SearchData& sd, bool hal
   a.stop = sd.stop;
   const dim3 grid(tiles, splits);
   const std::size_t bytes = tc_shared_bytes(lv.patch, half);
-  const auto kernel = half ? (lv.patch == kFixedPatch ? tc_search<kFixedPatch, true> : tc_search<0, true>)
-                           : (lv.patch == kFixedPatch ? tc_search<kFixedPatch, false> : tc_search<0, false>);
-  kernel<<<grid, kThreads, bytes, stream>>>(a);
+  tc_kernel(lv.patch, half)<<<grid, kThreads, bytes, stream>>>(a);
   return cudaGetLastError();
 }
 

@@ -67,6 +67,22 @@ double column_jump(const Image& img, int x) {
   return s / (3.0 * img.height());
 }
 
+// Every pixel outside the merge band is the result's, bit for bit, and the band changed some
+// (more than 4 per row).
+void expect_only_the_band_changed(const MergeResult& m, const Image& result) {
+  const int w = result.width(), h = result.height();
+  int changed = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const bool same = std::memcmp(m.output.row<float>(y) + 3 * x, result.row<float>(y) + 3 * x, 12) == 0;
+      if (m.band.row<std::uint8_t>(y)[x] == 0)
+        ASSERT_TRUE(same) << "pixel (" << x << ", " << y << ") outside the band changed";
+      else
+        changed += !same;
+    }
+  EXPECT_GT(changed, h * 4);
+}
+
 double largest_jump(const Image& img, int x0, int x1) {
   double m = 0;
   for (int x = x0; x < x1; ++x) m = std::max(m, column_jump(img, x));
@@ -115,16 +131,7 @@ TEST(Merge, OnlyTheBandChanges) {
   const Image result = broken_result(original);
   auto cpu = make_cpu_backend(2);
   const MergeResult m = merge({original, result, right_half_mask(w, h), identity_map(w, h)}, {}, *cpu);
-  int changed = 0;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const bool same = std::memcmp(m.output.row<float>(y) + 3 * x, result.row<float>(y) + 3 * x, 12) == 0;
-      if (m.band.row<std::uint8_t>(y)[x] == 0)
-        ASSERT_TRUE(same) << "pixel (" << x << ", " << y << ") outside the band changed";
-      else
-        changed += !same;
-    }
-  EXPECT_GT(changed, h * 4);
+  ASSERT_NO_FATAL_FAILURE(expect_only_the_band_changed(m, result));
 }
 
 TEST(Merge, LargePhotoBandFollowsTheLargePhotoRule) {
@@ -145,16 +152,7 @@ TEST(Merge, LargePhotoBandFollowsTheLargePhotoRule) {
     EXPECT_EQ(m.synthesis.levels[l].refinement, l > 0);
     EXPECT_GT(m.synthesis.levels[l].sites, 0) << "level " << l;
   }
-  int changed = 0;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const bool same = std::memcmp(m.output.row<float>(y) + 3 * x, result.row<float>(y) + 3 * x, 12) == 0;
-      if (m.band.row<std::uint8_t>(y)[x] == 0)
-        ASSERT_TRUE(same) << "pixel (" << x << ", " << y << ") outside the band changed";
-      else
-        changed += !same;
-    }
-  EXPECT_GT(changed, h * 4);
+  ASSERT_NO_FATAL_FAILURE(expect_only_the_band_changed(m, result));
   const double at_before = column_jump(result, w / 2 - 1), at_after = column_jump(m.output, w / 2 - 1);
   const double before = largest_jump(result, w / 2 - 8, w / 2 + 8);
   const double after = largest_jump(m.output, w / 2 - 8, w / 2 + 8);

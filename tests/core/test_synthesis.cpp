@@ -12,9 +12,11 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <stop_token>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -287,6 +289,37 @@ TEST(Synthesis, SeedChoosesTheSynthesis) {
   EXPECT_LT(std::abs(ea - ec), 0.25 * std::max(ea, ec));
 }
 
+struct StopOutcome {
+  bool cancelled = false;
+  double latency_ms = 0;  // from the stop request to synthesize() returning
+};
+
+// Runs a synthesis and requests a stop from another thread once `wait` returns (it is given the
+// canceller's own token, set when the synthesis has returned, so a polling wait can give up).
+StopOutcome stop_during(const SynthesisInput& in, const SynthesisOptions& o, SynthesisBackend& backend,
+                        const std::function<void(const std::stop_token&)>& wait,
+                        std::function<void(const Progress&)> on_progress = {}) {
+  std::stop_source stop;
+  const JobControl job{stop.get_token(), std::move(on_progress)};
+  std::chrono::steady_clock::time_point stopped_at;
+  std::jthread canceller([&](std::stop_token self) {
+    wait(self);
+    stopped_at = std::chrono::steady_clock::now();
+    stop.request_stop();
+  });
+  StopOutcome r;
+  try {
+    synthesize(in, o, backend, job);
+  } catch (const Error& e) {
+    r.cancelled = e.kind() == ErrorKind::cancelled;
+  }
+  const auto returned_at = std::chrono::steady_clock::now();
+  canceller.request_stop();
+  canceller.join();
+  r.latency_ms = std::chrono::duration<double, std::milli>(returned_at - stopped_at).count();
+  return r;
+}
+
 TEST(Synthesis, CancellationReturnsWithin100ms) {
   // A 1024-px photo-sized job on the paper's path (exhaustive searches over the whole 1024-px
   // exemplar), stopped from another thread at several moments.
@@ -296,26 +329,12 @@ TEST(Synthesis, CancellationReturnsWithin100ms) {
   o.exhaustive_max_side = 1024;
   auto cpu = make_cpu_backend(2);
   for (int after_ms : {50, 400, 1500}) {
-    std::stop_source stop;
-    JobControl job{stop.get_token(), {}};
-    std::chrono::steady_clock::time_point stopped_at;
-    std::jthread canceller([&] {
+    const StopOutcome r = stop_during(in, o, *cpu, [&](const std::stop_token&) {
       std::this_thread::sleep_for(std::chrono::milliseconds(after_ms));
-      stopped_at = std::chrono::steady_clock::now();
-      stop.request_stop();
     });
-    bool cancelled = false;
-    try {
-      synthesize(in, o, *cpu, job);
-    } catch (const Error& e) {
-      cancelled = e.kind() == ErrorKind::cancelled;
-    }
-    const auto returned_at = std::chrono::steady_clock::now();
-    canceller.join();
-    ASSERT_TRUE(cancelled) << "stopped after " << after_ms << " ms";
-    const double latency = std::chrono::duration<double, std::milli>(returned_at - stopped_at).count();
-    EXPECT_LT(latency, 100.0) << "stopped after " << after_ms << " ms";
-    std::printf("stop after %d ms: returned %.1f ms later\n", after_ms, latency);
+    ASSERT_TRUE(r.cancelled) << "stopped after " << after_ms << " ms";
+    EXPECT_LT(r.latency_ms, 100.0) << "stopped after " << after_ms << " ms";
+    std::printf("stop after %d ms: returned %.1f ms later\n", after_ms, r.latency_ms);
   }
 }
 
@@ -625,32 +644,21 @@ TEST(Synthesis, CancellationReturnsWithin100msOnRefinementLevels) {
   auto cpu = make_cpu_backend(2);
   const std::pair<int, int> moments[] = {{2, 2}, {3, 30}, {4, 2}, {4, 30}};  // level, delay (ms)
   for (const auto& [at_level, delay_ms] : moments) {
-    std::stop_source stop;
     std::atomic<bool> reached{false};
-    JobControl job{stop.get_token(), [&](const Progress& p) {
-                     if (p.level == at_level) reached = true;
-                   }};
-    std::chrono::steady_clock::time_point stopped_at;
-    std::jthread canceller([&](std::stop_token self) {
-      while (!reached && !self.stop_requested()) std::this_thread::sleep_for(std::chrono::microseconds(200));
-      std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
-      stopped_at = std::chrono::steady_clock::now();
-      stop.request_stop();
-    });
-    bool cancelled = false;
-    try {
-      synthesize(in, o, *cpu, job);
-    } catch (const Error& e) {
-      cancelled = e.kind() == ErrorKind::cancelled;
-    }
-    const auto returned_at = std::chrono::steady_clock::now();
-    canceller.request_stop();
-    canceller.join();
-    ASSERT_TRUE(cancelled) << "level " << at_level << " + " << delay_ms << " ms";
-    const double latency = std::chrono::duration<double, std::milli>(returned_at - stopped_at).count();
-    EXPECT_LT(latency, 100.0) << "level " << at_level << " + " << delay_ms << " ms";
+    const StopOutcome r = stop_during(
+        in, o, *cpu,
+        [&](const std::stop_token& self) {
+          while (!reached && !self.stop_requested())
+            std::this_thread::sleep_for(std::chrono::microseconds(200));
+          std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+        },
+        [&](const Progress& p) {
+          if (p.level == at_level) reached = true;
+        });
+    ASSERT_TRUE(r.cancelled) << "level " << at_level << " + " << delay_ms << " ms";
+    EXPECT_LT(r.latency_ms, 100.0) << "level " << at_level << " + " << delay_ms << " ms";
     std::printf("stop %d ms after level %d's first report: returned %.1f ms later\n", delay_ms, at_level,
-                latency);
+                r.latency_ms);
   }
 }
 
