@@ -55,16 +55,21 @@ Run median_run(const retarget::SynthesisInput& in, retarget::SynthesisBackend& b
 
 void print_levels(const char* label, const Run& r) {
   std::printf("%s: total %.1f ms\n", label, r.ms);
-  std::printf("  %-5s %-11s %-11s %7s %4s %9s %10s %10s %9s %8s %-12s %12s\n", "level", "output", "exemplar",
-              "sites", "its", "level ms", "M gpu ms", "M wall ms", "vote ms", "TFLOP/s", "path", "energy");
+  std::printf("  %-5s %-11s %-11s %7s %4s %9s %10s %10s %9s %8s %-12s %6s %12s\n", "level", "output",
+              "exemplar", "sites", "its", "level ms", "M gpu ms", "M wall ms", "vote ms", "TFLOP/s", "path",
+              "tc %", "energy");
   for (std::size_t l = 0; l < r.result.levels.size(); ++l) {
     const retarget::LevelReport& lv = r.result.levels[l];
     const retarget_cuda::LevelStats* s = l < r.stats.levels.size() ? &r.stats.levels[l] : nullptr;
     const double gpu = s ? s->counters.search_gpu_ms : 0, flops = s ? s->counters.search_flops : 0;
-    std::printf("  %-5d %4dx%-6d %4dx%-6d %7d %4d %9.2f %10.2f %10.2f %9.2f %8.1f %-12s %12.6g\n", lv.level,
-                lv.width, lv.height, lv.exemplar_width, lv.exemplar_height, lv.sites, lv.iterations, lv.ms,
-                gpu, s ? s->counters.search_wall_ms : 0, s ? s->counters.vote_wall_ms : 0,
-                gpu > 0 ? flops / (gpu * 1e9) : 0.0, s ? s->path.c_str() : "cpu", lv.energy.back());
+    // The share of searched sites the tensor cores took (the rest: partial patches, empty windows
+    // and tiles whose union window is too sparse for them).
+    const double searched = s ? static_cast<double>(s->counters.sites_tensor + s->counters.sites_simt) : 0.0;
+    std::printf("  %-5d %4dx%-6d %4dx%-6d %7d %4d %9.2f %10.2f %10.2f %9.2f %8.1f %-12s %6.1f %12.6g\n",
+                lv.level, lv.width, lv.height, lv.exemplar_width, lv.exemplar_height, lv.sites, lv.iterations,
+                lv.ms, gpu, s ? s->counters.search_wall_ms : 0, s ? s->counters.vote_wall_ms : 0,
+                gpu > 0 ? flops / (gpu * 1e9) : 0.0, s ? s->path.c_str() : "cpu",
+                searched > 0 ? 100.0 * s->counters.sites_tensor / searched : 0.0, lv.energy.back());
   }
 }
 

@@ -319,12 +319,13 @@ struct Context::Impl {
   int choose_splits(int tiles, int max_items) const {
     int best = 1;
     double best_eff = 0.0;
+    // The fullest last wave (one block per SM): e.g. 157 tiles take 5 splits (99% of the
+    // waves busy) rather than the first above 90%, 4 (95%). More splits cost only their merges.
     for (int s = 1; s <= 16 && s <= max_items; ++s) {
       const int ctas = tiles * s;
       const int waves = (ctas + sms - 1) / sms;
       const double eff = static_cast<double>(ctas) / (static_cast<double>(waves) * sms);
-      if (eff > best_eff + 1e-9) best = s, best_eff = eff;
-      if (eff >= 0.9) break;
+      if (eff > best_eff + 0.01) best = s, best_eff = eff;
     }
     return best;
   }
@@ -486,8 +487,8 @@ Status Context::Impl::search(const SearchDesc& d, Match* matches, const std::sto
     const std::int32_t prev = d.previous[i];
     const bool prev_in = prev >= 0 && prev % ew >= q.win.x0 && prev % ew <= q.win.x1 &&
                          prev / ew >= q.win.y0 && prev / ew <= q.win.y1;
-    q.prev = prev_in ? prev : -1;  // a previous match outside the window plays no part
-    q.any = valid_in(q.win) == 0 && !prev_in;
+    q.prev = prev_in ? prev : -1;              // a previous match outside the window plays no part
+    q.any = !prev_in && valid_in(q.win) == 0;  // the table lookups (cache misses) only when needed
     std::memcpy(hq + i, &q, sizeof(Query));
     const bool full = q.site.x0 == -r && q.site.x1 == r && q.site.y0 == -r && q.site.y1 == r;
     (tc && full && !q.any ? tc_ids : simt_ids).push_back(static_cast<std::int32_t>(i));
@@ -497,7 +498,10 @@ Status Context::Impl::search(const SearchDesc& d, Match* matches, const std::sto
 
   if (stop.stop_requested()) return {StatusCode::cancelled, "cancelled"};
 
-  // Tensor-core tiles of 128 sites whose windows are close, and each tile's union window.
+  // Tensor-core tiles of 128 sites whose windows are close, and each tile's union window. (Even
+  // the sparse union of a refinement level's local windows is ranked faster by the tensor cores
+  // than the exact kernel searches the windows themselves: its bit-exact arithmetic runs at about
+  // 1/180 of their rate, measured on an H100; see cuda/NOTES.md.)
   const int tiles = static_cast<int>((tc_ids.size() + kTileM - 1) / kTileM);
   const int slots = tiles * kTileM;
   int splits = 1;

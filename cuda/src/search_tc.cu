@@ -15,13 +15,17 @@
 //   u·v = n·mean(a')·mean(b') + ω·n·(c·x̂_q): the mean and spatial cross terms, five products in
 //        split precision (hi·hi + hi·lo + lo·hi, three TF32 slots each), nearly FP32-exact;
 //   na, nc = the remaining per-site and per-candidate constants, in FP32.
-// Each warp computes a 64x64 block with mma.sync m16n8k8 and keeps, per thread and site, its two
-// best (cost, index) pairs; at the end the block keeps the best kTopK of each site.
+// The query side carries the −2 (exact), so the tensor cores deliver −2·(ã·b' + u·v) whole.
+// Each warp computes a 64x64 block with mma.sync (m16n8k8 TF32 or m16n8k16 FP16) and keeps, per
+// thread and site, its two best (cost, index) pairs; at the end the block keeps the best kTopK of
+// each site.
 #include <cuda_fp16.h>
 #include <math_constants.h>
 
 #include <algorithm>
 #include <cfloat>
+#include <climits>
+#include <type_traits>
 
 #include "kernels.hpp"
 
@@ -32,6 +36,8 @@ constexpr int kThreads = 256;
 constexpr int kFixedPatch = 7;  // the default patch size gets its own, fully unrolled kernel
 static_assert(kFixedPatch == kMaxTcPatch, "the generic kernel serves the patches below kFixedPatch");
 constexpr int kLdx = kTileN + 8;  // row stride of the extra B slots (conflict-free fragment loads)
+[[maybe_unused]] constexpr int kColumnBits =
+    63;  // the low bits of a ranking key that hold its column (8j + e < 64)
 
 // Shared-memory layout, the same on host and device.
 struct TcLayout {
@@ -101,6 +107,14 @@ __device__ __forceinline__ void cp_async_commit() {
 template <int N>
 __device__ __forceinline__ void cp_async_wait() {
   asm volatile("cp.async.wait_group %0;\n" ::"n"(N));
+}
+// The four A fragment words of a 16x8-word block (rows g and g + 8, words tq and tq + 4) in one
+// instruction: lane l names row l % 16 of the block at word 4·(l / 16), as four 8x8 b16 matrices.
+__device__ __forceinline__ void ldmatrix_x4(unsigned& a0, unsigned& a1, unsigned& a2, unsigned& a3,
+                                            const void* p) {
+  asm volatile("ldmatrix.sync.aligned.m8n8.x4.shared.b16 {%0,%1,%2,%3}, [%4];\n"
+               : "=r"(a0), "=r"(a1), "=r"(a2), "=r"(a3)
+               : "r"(smem_addr(p)));
 }
 __device__ __forceinline__ unsigned int tf32(float x) {
   unsigned int r;
@@ -226,17 +240,19 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
     {
       const int t = tid;
       const int x = x0 + t;
-      float nc = 0.0f, mu = CUDART_INF_F;
+      float munc = CUDART_INF_F, mu = 0.0f;  // an invalid or absent candidate costs ∞
       float v[5] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
       if (x <= xmax) {
         const int q = y * lv.ew + x;
         const float4 c4 = lv.cand[q];
         const float xh = lv.xs[x] - lv.xc, yh = lv.ys[y] - lv.yc;
-        nc = c4.w + p.omega_n * (xh * xh + yh * yh);
-        if (lv.valid[q]) mu = 1.0f + p.beta * static_cast<float>(p.counts[q]);
+        if (lv.valid[q]) {
+          mu = 1.0f + p.beta * static_cast<float>(p.counts[q]);
+          munc = mu * (c4.w + p.omega_n * (xh * xh + yh * yh));
+        }
         v[0] = c4.x, v[1] = c4.y, v[2] = c4.z, v[3] = xh, v[4] = yh;
       }
-      sNcMu[buf * kTileN + t] = make_float2(nc, mu);
+      sNcMu[buf * kTileN + t] = make_float2(munc, mu);
       std::uint32_t* X = sBx + buf * kExtra * kLdx + t;
 #pragma unroll
       for (int j = 0; j < 5; ++j) {
@@ -268,7 +284,8 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
 #pragma unroll
         for (int e = 0; e < 4; ++e) acc[i][j][e] = 0.0f;
 
-    const std::uint32_t* Ab = sA + (wm * 64 + g) * L.lda + tq;
+    // This lane's ldmatrix row: row lane % 16 of the warp's 16-row block, at word 4·(lane / 16).
+    const std::uint32_t* Ab = sA + (wm * 64 + (lane & 15)) * L.lda + 4 * (lane >> 4);
     // Candidate n = wn·64 + g + 8j starts at half 3n of a tile row: in FP16 an odd start reads
     // the shifted copy, one half earlier, so that every pair is one aligned word.
     const std::uint32_t* Bb =
@@ -286,8 +303,8 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
       }
 #pragma unroll
       for (int i = 0; i < 4; ++i) {
-        const std::uint32_t* a = Ab + 16 * i * L.lda + k0;
-        const unsigned a0 = a[0], a1 = a[8 * L.lda], a2 = a[4], a3 = a[8 * L.lda + 4];
+        unsigned a0, a1, a2, a3;
+        ldmatrix_x4(a0, a1, a2, a3, Ab + 16 * i * L.lda + k0);
 #pragma unroll
         for (int j = 0; j < 8; ++j) {
           if constexpr (kHalf)
@@ -308,40 +325,72 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
       }
 #pragma unroll
       for (int i = 0; i < 4; ++i) {
-        const std::uint32_t* a = Ab + 16 * i * L.lda + mw + 8 * e2;
-        const unsigned a0 = a[0], a1 = a[8 * L.lda], a2 = a[4], a3 = a[8 * L.lda + 4];
+        unsigned a0, a1, a2, a3;
+        ldmatrix_x4(a0, a1, a2, a3, Ab + 16 * i * L.lda + mw + 8 * e2);
 #pragma unroll
         for (int j = 0; j < 8; ++j) mma(acc[i][j], a0, a1, a2, a3, b[j][0], b[j][1]);
       }
     }
 
-    // cost = μ·max(0, na + nc − 2·dot); windows and invalid candidates (μ = ∞) drop out.
-    const int qbase = y * lv.ew + x0;
+    // cost = μ·(na + nc − 2·dot) = fma(μ, acc, μ·na + μ·nc), since A carries the −2. Per site,
+    // each thread ranks its 16 columns of the segment as integer keys — the cost's bits with the
+    // low six replaced by the column's 8j + e (its wn and tq name the rest) — with min/max only:
+    // no branch, so the eight sites' chains interleave. Negative costs (rounding near 0) order
+    // among themselves backwards, which only reorders near-ties the exact re-rank decides. The
+    // segment's best two then join the thread's running best two.
+    const int qbase = y * lv.ew + x0, cbase = wn * 64 + 2 * tq;
+    float na[8];
+    int2 lh[8];
+    bool whole = true;  // every site of the warp's rows sees the whole segment
 #pragma unroll
-    for (int i = 0; i < 4; ++i)
+    for (int s = 0; s < 8; ++s) {
+      const int row = wm * 64 + 16 * (s >> 1) + 8 * (s & 1) + g;
+      na[s] = sNa[row];
+      lh[s] = sLoHi[buf * kTileM + row];
+      whole = whole && lh[s].x == 0 && lh[s].y == kTileN - 1;
+    }
+    auto rank = [&](auto windowed) {
+      int m1[8], m2[8];
 #pragma unroll
-      for (int h = 0; h < 2; ++h) {
-        const int row = wm * 64 + 16 * i + 8 * h + g;
-        const float na = sNa[row];
-        const int2 lh = sLoHi[buf * kTileM + row];
-        const int s = 2 * i + h;
+      for (int s = 0; s < 8; ++s) m1[s] = m2[s] = INT_MAX;
 #pragma unroll
-        for (int j = 0; j < 8; ++j)
+      for (int j = 0; j < 8; ++j) {
+        const float4 cm = *reinterpret_cast<const float4*>(sNcMu + buf * kTileN + cbase + 8 * j);
+#pragma unroll
+        for (int s = 0; s < 8; ++s)
 #pragma unroll
           for (int e = 0; e < 2; ++e) {
-            const int col = wn * 64 + 8 * j + 2 * tq + e;
-            const float2 cm = sNcMu[buf * kTileN + col];
-            const float cost = fmaxf(fmaf(-2.0f, acc[i][j][2 * h + e], cm.x) + na, 0.0f) * cm.y;
-            if (static_cast<unsigned>(col - lh.x) <= static_cast<unsigned>(lh.y) && cost < b2[s]) {
-              if (cost < b1[s]) {
-                b2[s] = b1[s], i2[s] = i1[s];
-                b1[s] = cost, i1[s] = qbase + col;
-              } else {
-                b2[s] = cost, i2[s] = qbase + col;
-              }
-            }
+            const float mu = e ? cm.w : cm.y, munc = e ? cm.z : cm.x;
+            const float cost = fmaf(mu, acc[s >> 1][j][2 * (s & 1) + e], fmaf(mu, na[s], munc));
+            int key = (__float_as_int(cost) & ~kColumnBits) | (8 * j + e);
+            if constexpr (decltype(windowed)::value)
+              if (static_cast<unsigned>(cbase + 8 * j + e - lh[s].x) > static_cast<unsigned>(lh[s].y))
+                key = INT_MAX;
+            const int t = max(m1[s], key);
+            m1[s] = min(m1[s], key);
+            m2[s] = min(m2[s], t);
           }
       }
+      // A key of INT_MAX reads as NaN and an absent candidate's as ∞: neither is inserted.
+      auto insert = [&](int s, int key) {
+        const float c = __int_as_float(key & ~kColumnBits);
+        const int index = qbase + cbase + (key & kColumnBits);
+        const bool lt1 = c < b1[s], lt2 = c < b2[s];
+        b2[s] = lt1 ? b1[s] : lt2 ? c : b2[s];
+        i2[s] = lt1 ? i1[s] : lt2 ? index : i2[s];
+        b1[s] = lt1 ? c : b1[s];
+        i1[s] = lt1 ? index : i1[s];
+      };
+#pragma unroll
+      for (int s = 0; s < 8; ++s) {
+        insert(s, m1[s]);
+        insert(s, m2[s]);
+      }
+    };
+    if (__all_sync(0xffffffffu, whole))
+      rank(std::false_type{});
+    else
+      rank(std::true_type{});
     // A stop request is read every 16 segments (from mapped host memory, so not every time).
     if (tid == 0 && (n & 15) == 15 && p.stop) sStop = *p.stop;
     __syncthreads();
@@ -375,7 +424,7 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
 #endif
 }
 
-// Centred TF32 features of each slot's site, its extra slots (hi, hi, lo of u) and its constant
+// Centred features (times −2) of each slot's site, its extra slots (hi, hi, lo of −2u), its constant
 // na; padding slots get zeros and an empty window. The sums are taken by one thread in a fixed
 // order so that the ranking, and hence the kept candidates, are the same on every run.
 __global__ void query_features(LevelData lv, SearchData sd, const std::int32_t* slot_query, bool half,
@@ -418,7 +467,9 @@ __global__ void query_features(LevelData lv, SearchData sd, const std::int32_t* 
     const float fn = static_cast<float>(n);
     const float cx = s.cx - lv.xc, cy = s.cy - lv.yc;
     na[slot] = sq + sd.omega * (fn * (cx * cx + cy * cy) + s.spread);
-    const float u[5] = {fn * mean[0], fn * mean[1], fn * mean[2], sd.omega * fn * cx, sd.omega * fn * cy};
+    // A carries the −2 of the expansion (exact: a power of two), so the products sum to −2·dot.
+    const float u[5] = {-2.0f * fn * mean[0], -2.0f * fn * mean[1], -2.0f * fn * mean[2],
+                        -2.0f * sd.omega * fn * cx, -2.0f * sd.omega * fn * cy};
     std::uint32_t* x = row + mw;
     for (int j = 0; j < 5; ++j) {
       const unsigned hi = tf32(u[j]);
@@ -437,13 +488,14 @@ __global__ void query_features(LevelData lv, SearchData sd, const std::int32_t* 
       float v[2];
       for (int e = 0; e < 2; ++e) {
         const int h = 2 * w + e, dy = h / E, c = h - dy * E, k = dy * 3 * P + c;
-        v[e] = dy < P && c < 3 * P ? a[k] - mean[k % 3] : 0.0f;
+        v[e] = dy < P && c < 3 * P ? -2.0f * (a[k] - mean[k % 3]) : 0.0f;
       }
       const __half2 pair = __floats2half2_rn(half_range(v[0]), half_range(v[1]));  // .x (low half) = v[0]
       row[w] = *reinterpret_cast<const std::uint32_t*>(&pair);
     }
   } else {
-    for (int k = threadIdx.x; k < mw; k += blockDim.x) row[k] = k < d ? tf32(a[k] - mean[k % 3]) : 0u;
+    for (int k = threadIdx.x; k < mw; k += blockDim.x)
+      row[k] = k < d ? tf32(-2.0f * (a[k] - mean[k % 3])) : 0u;
   }
 #endif
 }

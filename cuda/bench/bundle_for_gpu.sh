@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Packs what the GPU machine needs to run binaries built here (it has no OpenCV or Debian
+# libraries): the CLI, the CUDA tests and the benchmark, the shared libraries they link (libc and
+# the toolchain's own excepted), a 500-px and a 2048-px photo as PPM for the tests and the
+# benchmark, and photos for the pipeline. Then carry DEST.tar.xz and, there:
+#   tar xJf bundle.tar.xz -C /tmp && export LD_LIBRARY_PATH=/tmp/bundle/lib
+#   RETARGET_CUDA_TEST_PPM=/tmp/bundle/data/photo500.ppm /tmp/bundle/bin/retarget_cuda_tests
+#   /tmp/bundle/bin/bench_cuda_synthesis --photo500 /tmp/bundle/data/photo500.ppm --photo2048 …
+#   BACKENDS=cuda cuda/bench/pipeline_on_gpu.sh /tmp/bundle/bin/retarget OUT /tmp/bundle/photos/*
+#
+#   cuda/bench/bundle_for_gpu.sh [BUILD_DIR] [DEST]    (default build, .device/bundle)
+# Photos: ../shared/data/photos/small and the originals of ../shared/data/get-originals.sh
+# (~/.cache/retarget-photos), resized to 2048 px with ImageMagick.
+set -euo pipefail
+build=${1:-build} dest=${2:-.device/bundle}
+small=../shared/data/photos/small originals=${RETARGET_PHOTOS:-$HOME/.cache/retarget-photos}
+bins=("$build/core/cli/retarget" "$build/tests/retarget_cuda_tests" "$build/cuda/bench_cuda_synthesis")
+rm -rf "$dest" && mkdir -p "$dest"/{bin,lib,data,photos}
+cp "${bins[@]}" "$dest/bin/"
+ldd "${bins[@]}" | awk '/=>/ {print $3}' | sort -u |
+  grep -vE '/(libc|libm|libstdc\+\+|libgcc_s|ld-linux[^/]*|libcuda)\.so' | xargs -I{} cp -L {} "$dest/lib/"
+for p in autumn_valley_lomiri grass_skimage meadow_mountains_lomiri stream_life_lomiri; do
+  [ -f "$small/$p.png" ] && cp "$small/$p.png" "$dest/photos/"
+done
+for p in autumn_valley_lomiri meadow_mountains_lomiri stream_life_lomiri; do
+  for ext in jpg png; do
+    [ -f "$originals/$p.$ext" ] && convert "$originals/$p.$ext" -resize 2048x2048 -quality 92 "$dest/photos/${p}_2048.jpg"
+  done
+done
+[ -f "$dest/photos/autumn_valley_lomiri.png" ] && convert "$dest/photos/autumn_valley_lomiri.png" "$dest/data/photo500.ppm"
+[ -f "$dest/photos/autumn_valley_lomiri_2048.jpg" ] && convert "$dest/photos/autumn_valley_lomiri_2048.jpg" "$dest/data/photo2048.ppm"
+tar cJf "$dest.tar.xz" -C "$(dirname "$dest")" "$(basename "$dest")"
+du -h "$dest.tar.xz"
