@@ -320,7 +320,8 @@ struct Context::Impl {
     int best = 1;
     double best_eff = 0.0;
     // The fullest last wave (one block per SM): e.g. 157 tiles take 5 splits (99% of the
-    // waves busy) rather than the first above 90%, 4 (95%). More splits cost only their merges.
+    // waves busy) rather than the first above 90%, 4 (95%). More splits cost only their merges
+    // and kTopK more exact re-ranks per site each.
     for (int s = 1; s <= 16 && s <= max_items; ++s) {
       const int ctas = tiles * s;
       const int waves = (ctas + sms - 1) / sms;
