@@ -62,8 +62,8 @@ void print_levels(const char* label, const Run& r) {
     const retarget::LevelReport& lv = r.result.levels[l];
     const retarget_cuda::LevelStats* s = l < r.stats.levels.size() ? &r.stats.levels[l] : nullptr;
     const double gpu = s ? s->counters.search_gpu_ms : 0, flops = s ? s->counters.search_flops : 0;
-    // The share of searched sites the tensor cores took (the rest: partial patches, empty windows
-    // and tiles whose union window is too sparse for them).
+    // The share of searched sites the tensor cores took (the rest, on the exact kernel: partial
+    // patches and windows without a valid candidate).
     const double searched = s ? static_cast<double>(s->counters.sites_tensor + s->counters.sites_simt) : 0.0;
     std::printf("  %-5d %4dx%-6d %4dx%-6d %7d %4d %9.2f %10.2f %10.2f %9.2f %8.1f %-12s %6.1f %12.6g\n",
                 lv.level, lv.width, lv.height, lv.exemplar_width, lv.exemplar_height, lv.sites, lv.iterations,

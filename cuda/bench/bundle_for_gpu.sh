@@ -19,15 +19,21 @@ rm -rf "$dest" && mkdir -p "$dest"/{bin,lib,data,photos}
 cp "${bins[@]}" "$dest/bin/"
 ldd "${bins[@]}" | awk '/=>/ {print $3}' | sort -u |
   grep -vE '/(libc|libm|libstdc\+\+|libgcc_s|ld-linux[^/]*|libcuda)\.so' | xargs -I{} cp -L {} "$dest/lib/"
+# Whatever photos are missing are left out (with a note), the rest is still packed.
 for p in autumn_valley_lomiri grass_skimage meadow_mountains_lomiri stream_life_lomiri; do
-  [ -f "$small/$p.png" ] && cp "$small/$p.png" "$dest/photos/"
+  if [ -f "$small/$p.png" ]; then cp "$small/$p.png" "$dest/photos/"; else echo "bundle: no $small/$p.png" >&2; fi
 done
 for p in autumn_valley_lomiri meadow_mountains_lomiri stream_life_lomiri; do
-  for ext in jpg png; do
-    [ -f "$originals/$p.$ext" ] && convert "$originals/$p.$ext" -resize 2048x2048 -quality 92 "$dest/photos/${p}_2048.jpg"
-  done
+  original=$(ls "$originals/$p".{jpg,png} 2>/dev/null | head -1 || true)
+  if [ -n "$original" ]; then
+    convert "$original" -resize 2048x2048 -quality 92 "$dest/photos/${p}_2048.jpg"
+  else
+    echo "bundle: no original of $p in $originals" >&2
+  fi
 done
-[ -f "$dest/photos/autumn_valley_lomiri.png" ] && convert "$dest/photos/autumn_valley_lomiri.png" "$dest/data/photo500.ppm"
-[ -f "$dest/photos/autumn_valley_lomiri_2048.jpg" ] && convert "$dest/photos/autumn_valley_lomiri_2048.jpg" "$dest/data/photo2048.ppm"
+for pair in "autumn_valley_lomiri.png photo500" "autumn_valley_lomiri_2048.jpg photo2048"; do
+  set -- $pair
+  if [ -f "$dest/photos/$1" ]; then convert "$dest/photos/$1" "$dest/data/$2.ppm"; fi
+done
 tar cJf "$dest.tar.xz" -C "$(dirname "$dest")" "$(basename "$dest")"
 du -h "$dest.tar.xz"

@@ -36,8 +36,8 @@ constexpr int kThreads = 256;
 constexpr int kFixedPatch = 7;  // the default patch size gets its own, fully unrolled kernel
 static_assert(kFixedPatch == kMaxTcPatch, "the generic kernel serves the patches below kFixedPatch");
 constexpr int kLdx = kTileN + 8;  // row stride of the extra B slots (conflict-free fragment loads)
-[[maybe_unused]] constexpr int kColumnBits =
-    63;  // the low bits of a ranking key that hold its column (8j + e < 64)
+// The low bits of a ranking key that hold its column within the thread's share (8j + e < 64).
+[[maybe_unused]] constexpr int kColumnBits = 63;
 
 // Shared-memory layout, the same on host and device.
 struct TcLayout {
