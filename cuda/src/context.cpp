@@ -402,7 +402,7 @@ Status Context::Impl::begin_level(const LevelDesc& d, const std::stop_token& sto
   half = half && tc;
   RC_TRY(dev(d_rgb, rgb_bytes));
   RC_TRY(dev(d_ex4, npix * 16));
-  RC_TRY(dev(d_valid, npix));
+  RC_TRY(dev(d_valid, (npix + 3) / 4 * 4));  // the tensor-core search copies whole aligned words
   RC_TRY(dev(d_xs, static_cast<std::size_t>(ew) * 4));
   RC_TRY(dev(d_ys, static_cast<std::size_t>(eh) * 4));
   const std::size_t half_bytes = (3 * npix + kHalfPad) * 2;

@@ -35,16 +35,56 @@ namespace {
 constexpr int kThreads = 256;
 constexpr int kFixedPatch = 7;  // the default patch size gets its own, fully unrolled kernel
 static_assert(kFixedPatch == kMaxTcPatch, "the generic kernel serves the patches below kFixedPatch");
-constexpr int kLdx = kTileN + 8;  // row stride of the extra B slots (conflict-free fragment loads)
-// The low bits of a ranking key that hold its column within the thread's share (8j + e < 64).
+// The extra B slots: candidate n at column n + 4·(n / 32) of rows kLdx ≡ 1 (mod 32) words apart,
+// so that a fragment load (candidates 8g + j or 4g + j' of a warp, slots tq) hits 32 banks.
+constexpr int kLdx = kTileN + 4 * (kTileN / 32) + 1;
+static_assert(kLdx % 32 == 1, "the extra slots' rows must start one bank apart");
+[[maybe_unused]] __host__ __device__ constexpr int extra_col(int n) {
+  return n + 4 * (n >> 5);
+}
+// The low bits of a ranking key that hold its column within the thread's share (key_col < 64).
 [[maybe_unused]] constexpr int kColumnBits = 63;
+
+// Which of its warp's 64 candidates lane g supplies to B fragment j. Neighbouring lanes' patches
+// start 12 words apart (FP16: 8 candidates of 1.5 words; TF32: 4 of 3), which puts the eight g
+// on eight distinct multiples of 4 banks, and the four tq on the residues in between.
+template <bool kHalf>
+__host__ __device__ constexpr int cand_of(int g, int j) {
+  return kHalf ? 8 * g + j : 32 * (j >> 2) + 4 * g + (j & 3);
+}
+// Word offset of cand_of(g, j)'s patch start beyond the lane's 12g (FP16: within the copy that
+// fragment j reads: the shifted one for odd j, whose start halves are odd).
+template <bool kHalf>
+__host__ __device__ constexpr int cand_word(int j) {
+  return kHalf ? (3 * j - (j & 1)) / 2 : 96 * (j >> 2) + 3 * (j & 3);
+}
+// Accumulator column e of fragment j is B column 2tq + e: candidate col_base(tq) + key_col(j, e).
+template <bool kHalf>
+__host__ __device__ constexpr int col_base(int tq) {
+  return kHalf ? 16 * tq : 8 * tq;
+}
+template <bool kHalf>
+__host__ __device__ constexpr int key_col(int j, int e) {
+  return cand_of<kHalf>(e, j);
+}
+
+// One row segment's per-candidate inputs, copied (cp.async) one segment ahead with its B tile so
+// that their global-memory latency is hidden behind the previous segment's work. Thread t copies
+// and later reads candidate t's own entries. The valid flag comes as the aligned word holding it.
+struct CandStage {
+  float4 cand[kTileN];
+  std::int32_t counts[kTileN];
+  float xs[kTileN];
+  std::uint32_t valid[kTileN];
+  float ys[kTileN];  // the segment's row, one copy per thread (each waits for its own copies only)
+};
 
 // Shared-memory layout, the same on host and device.
 struct TcLayout {
   int lda, rs, wpix;  // A row stride (words), B tile row stride (words), pixels per B tile row
   int copy_words;     // one copy of a B tile (FP16 keeps two: aligned and shifted by one half)
   int buf_words;      // one of the two B buffers
-  size_t b_off, bx_off, ncmu_off, lohi_off, na_off, win_off, f_off, total;
+  size_t b_off, bx_off, ncmu_off, lohi_off, na_off, win_off, f_off, st_off, total;
 };
 
 __host__ __device__ inline size_t align16(size_t v) {
@@ -57,7 +97,12 @@ __host__ __device__ inline TcLayout tc_layout(int patch, bool half) {
   L.wpix = kTileN + patch - 1;
   // FP16 rows hold at least one half more than the tile's 3·wpix, so that the last candidate's
   // padding pair stays inside the row; every word is loaded (finite) and meets a zero in A.
-  L.rs = half ? (3 * L.wpix + 3) / 2 : 3 * L.wpix;
+  // A row stride ≡ the words of a patch row (mod 4) gives the four words of a fragment load
+  // (k0 + tq) four distinct residues mod 4, which with the candidates' 12g word offsets
+  // (cand_word) makes every B fragment load conflict-free.
+  const int min_rs = half ? (3 * L.wpix + 3) / 2 : 3 * L.wpix;
+  const int row_words = half ? tc_row_halves(patch) / 2 : 3 * patch;
+  L.rs = min_rs + ((row_words - min_rs) % 4 + 4) % 4;
   L.copy_words = patch * L.rs;
   L.buf_words = half ? 2 * L.copy_words : L.copy_words;
   const size_t a_bytes = static_cast<size_t>(kTileM) * L.lda * 4;
@@ -72,7 +117,8 @@ __host__ __device__ inline TcLayout tc_layout(int patch, bool half) {
   L.na_off = L.lohi_off + align16(2ull * kTileM * sizeof(int2));
   L.win_off = L.na_off + align16(kTileM * 4);
   L.f_off = L.win_off + align16(kTileM * sizeof(int4));
-  L.total = L.f_off + align16(static_cast<size_t>(tc_main_words(patch, half)) * 4);
+  L.st_off = L.f_off + align16(static_cast<size_t>(tc_main_words(patch, half)) * 4);
+  L.total = L.st_off + 2 * sizeof(CandStage);
   return L;
 }
 
@@ -150,7 +196,7 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
 #if defined(__CUDA_ARCH__) && __CUDA_ARCH__ >= 800
   extern __shared__ __align__(16) unsigned char smem[];
   const LevelData& lv = p.lv;
-  const int P = kPatch > 0 ? kPatch : lv.patch, r = P / 2, d = 3 * P * P;
+  const int P = kPatch > 0 ? kPatch : lv.patch, r = P / 2;
   const int mw = tc_main_words(P, kHalf), ka = tc_ka(P, kHalf);
   const TcLayout L = tc_layout(P, kHalf);
   std::uint32_t* sA = reinterpret_cast<std::uint32_t*>(smem);
@@ -161,6 +207,7 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
   float* sNa = reinterpret_cast<float*>(smem + L.na_off);
   int4* sWin = reinterpret_cast<int4*>(smem + L.win_off);
   int* sF = reinterpret_cast<int*>(smem + L.f_off);
+  CandStage* sSt = reinterpret_cast<CandStage*>(smem + L.st_off);
   __shared__ int sStop;
 
   const int tid = threadIdx.x, lane = tid & 31, warp = tid >> 5;
@@ -182,20 +229,32 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
       sNa[i] = p.na[tile * kTileM + i];
       sWin[i] = p.slot_win[tile * kTileM + i];
     }
-    // Word offset of main feature word k in a candidate's patch (0 for padding, where A is 0).
-    if constexpr (kHalf) {
-      const int pairs = tc_row_halves(P) / 2;
-      for (int k = tid; k < mw; k += kThreads) sF[k] = k < P * pairs ? (k / pairs) * L.rs + k % pairs : 0;
-    } else {
-      for (int k = tid; k < mw; k += kThreads) sF[k] = k < d ? (k / (3 * P)) * L.rs + k % (3 * P) : 0;
-    }
+    // Word offset of main feature word k in a candidate's patch; ≡ k (mod 4), which keeps the
+    // fragment loads conflict-free (tc_layout). Padding words (where A is 0) read loaded words
+    // k mod 4 of the first row.
+    const int row_words = kHalf ? tc_row_halves(P) / 2 : 3 * P;
+    for (int k = tid; k < mw; k += kThreads)
+      sF[k] = k < P * row_words ? (k / row_words) * L.rs + k % row_words : k & 3;
     if (tid == 0) sStop = 0;
   }
   cp_async_commit();
 
-  // Issues the copies of row segment `item` into buffer `buf`.
+  const int xmax = min(bb.z, lv.ew - 1 - r);  // the last column of full-patch centres in the box
+
+  // Issues the copies of row segment `item` into buffer `buf`: its B tile and its candidates'
+  // inputs (columns past xmax copy xmax's, which stay unused).
   auto issue = [&](int item, int buf) {
     const int y = bb.y + item / segs, x0 = bb.x + (item % segs) * kTileN;
+    {
+      CandStage& st = sSt[buf];
+      const int x = min(x0 + tid, xmax);
+      const size_t q = static_cast<size_t>(y) * lv.ew + x;
+      cp_async16(&st.cand[tid], lv.cand + q);
+      cp_async4(&st.counts[tid], p.counts + q);
+      cp_async4(&st.xs[tid], lv.xs + x);
+      cp_async4(&st.valid[tid], lv.valid + (q & ~static_cast<size_t>(3)));
+      cp_async4(&st.ys[tid], lv.ys + y);
+    }
     std::uint32_t* dst = sB + buf * L.buf_words;
     if constexpr (kHalf) {
       // Copy c, word m of row dy = halves (2m + c, 2m + c + 1) of the row: from exh0 when the
@@ -228,7 +287,6 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
   if (split < items) issue(split, 0);
   cp_async_commit();
 
-  const int xmax = min(bb.z, lv.ew - 1 - r);
   int n = 0;
   for (int item = split; item < items; item += p.splits, ++n) {
     const int buf = n & 1;
@@ -236,6 +294,9 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
     cp_async_commit();
 
     const int y = bb.y + item / segs, x0 = bb.x + (item % segs) * kTileN;
+    // This thread's copies of the segment (issued one step ago) have landed; the rest of the
+    // block's wait for the barrier below.
+    cp_async_wait<1>();
     // Per-candidate constants and the split-precision v of the extra slots (one column a thread).
     {
       const int t = tid;
@@ -243,17 +304,18 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
       float munc = CUDART_INF_F, mu = 0.0f;  // an invalid or absent candidate costs ∞
       float v[5] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
       if (x <= xmax) {
-        const int q = y * lv.ew + x;
-        const float4 c4 = lv.cand[q];
-        const float xh = lv.xs[x] - lv.xc, yh = lv.ys[y] - lv.yc;
-        if (lv.valid[q]) {
-          mu = 1.0f + p.beta * static_cast<float>(p.counts[q]);
+        const CandStage& st = sSt[buf];
+        const size_t q = static_cast<size_t>(y) * lv.ew + x;
+        const float4 c4 = st.cand[t];
+        const float xh = st.xs[t] - lv.xc, yh = st.ys[t] - lv.yc;
+        if ((st.valid[t] >> (8 * (q & 3))) & 0xffu) {
+          mu = 1.0f + p.beta * static_cast<float>(st.counts[t]);
           munc = mu * (c4.w + p.omega_n * (xh * xh + yh * yh));
         }
         v[0] = c4.x, v[1] = c4.y, v[2] = c4.z, v[3] = xh, v[4] = yh;
       }
       sNcMu[buf * kTileN + t] = make_float2(munc, mu);
-      std::uint32_t* X = sBx + buf * kExtra * kLdx + t;
+      std::uint32_t* X = sBx + buf * kExtra * kLdx + extra_col(t);
 #pragma unroll
       for (int j = 0; j < 5; ++j) {
         const unsigned hi = tf32(v[j]);
@@ -273,7 +335,6 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
         sLoHi[buf * kTileM + t] = lh;
       }
     }
-    cp_async_wait<1>();
     __syncthreads();
 
     float acc[4][8][4];
@@ -286,20 +347,19 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
 
     // This lane's ldmatrix row: row lane % 16 of the warp's 16-row block, at word 4·(lane / 16).
     const std::uint32_t* Ab = sA + (wm * 64 + (lane & 15)) * L.lda + 4 * (lane >> 4);
-    // Candidate n = wn·64 + g + 8j starts at half 3n of a tile row: in FP16 an odd start reads
-    // the shifted copy, one half earlier, so that every pair is one aligned word.
-    const std::uint32_t* Bb =
-        kHalf ? sB + buf * L.buf_words + (g & 1) * L.copy_words + 96 * wn + (3 * g - (g & 1)) / 2
-              : sB + buf * L.buf_words + 3 * (wn * 64 + g);
-    constexpr int kStepJ = kHalf ? 12 : 24;  // words between candidates n and n + 8
+    // Lane g of fragment j reads candidate wn·64 + cand_of(g, j), whose patch starts at word
+    // 96·wn + 12g + cand_word(j) (FP16: in the copy shifted by one half when its start half is
+    // odd, so that every pair is one aligned word; TF32: 192·wn + …). Lanes are 12 words apart.
+    const std::uint32_t* Bb = sB + buf * L.buf_words + (kHalf ? 96 : 192) * wn + 12 * g;
 #pragma unroll(kPatch > 0 ? tc_main_words(kPatch, kHalf) / 8 : 1)
     for (int k0 = 0; k0 < mw; k0 += 8) {
       const int f0 = sF[k0 + tq], f1 = sF[k0 + tq + 4];
       unsigned b[8][2];
 #pragma unroll
       for (int j = 0; j < 8; ++j) {
-        b[j][0] = Bb[f0 + kStepJ * j];
-        b[j][1] = Bb[f1 + kStepJ * j];
+        const int o = cand_word<kHalf>(j) + (kHalf && (j & 1) ? L.copy_words : 0);
+        b[j][0] = Bb[f0 + o];
+        b[j][1] = Bb[f1 + o];
       }
 #pragma unroll
       for (int i = 0; i < 4; ++i) {
@@ -316,12 +376,13 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
     }
 #pragma unroll
     for (int e2 = 0; e2 < 2; ++e2) {
-      const std::uint32_t* X = sBx + (buf * kExtra + 8 * e2 + tq) * kLdx + wn * 64 + g;
+      const std::uint32_t* X = sBx + (buf * kExtra + 8 * e2 + tq) * kLdx + extra_col(wn * 64);
       unsigned b[8][2];
 #pragma unroll
       for (int j = 0; j < 8; ++j) {
-        b[j][0] = X[8 * j];
-        b[j][1] = X[4 * kLdx + 8 * j];
+        const int c = extra_col(cand_of<kHalf>(g, j));  // wn·64 is a multiple of 32
+        b[j][0] = X[c];
+        b[j][1] = X[4 * kLdx + c];
       }
 #pragma unroll
       for (int i = 0; i < 4; ++i) {
@@ -334,11 +395,11 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
 
     // cost = μ·(na + nc − 2·dot) = fma(μ, acc, μ·na + μ·nc), since A carries the −2. Per site,
     // each thread ranks its 16 columns of the segment as integer keys — the cost's bits with the
-    // low six replaced by the column's 8j + e (its wn and tq name the rest) — with min/max only:
+    // low six replaced by its key_col (its wn and tq name the rest) — with min/max only:
     // no branch, so the eight sites' chains interleave. Negative costs (rounding near 0) order
     // among themselves backwards, which only reorders near-ties the exact re-rank decides. The
     // segment's best two then join the thread's running best two.
-    const int qbase = y * lv.ew + x0, cbase = wn * 64 + 2 * tq;
+    const int qbase = y * lv.ew + x0, cbase = wn * 64 + col_base<kHalf>(tq);
     float na[8];
     int2 lh[8];
     bool whole = true;  // every site of the warp's rows sees the whole segment
@@ -355,16 +416,18 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
       for (int s = 0; s < 8; ++s) m1[s] = m2[s] = INT_MAX;
 #pragma unroll
       for (int j = 0; j < 8; ++j) {
-        const float4 cm = *reinterpret_cast<const float4*>(sNcMu + buf * kTileN + cbase + 8 * j);
+        const float2 cm[2] = {sNcMu[buf * kTileN + cbase + key_col<kHalf>(j, 0)],
+                              sNcMu[buf * kTileN + cbase + key_col<kHalf>(j, 1)]};
 #pragma unroll
         for (int s = 0; s < 8; ++s)
 #pragma unroll
           for (int e = 0; e < 2; ++e) {
-            const float mu = e ? cm.w : cm.y, munc = e ? cm.z : cm.x;
+            const float munc = cm[e].x, mu = cm[e].y;
             const float cost = fmaf(mu, acc[s >> 1][j][2 * (s & 1) + e], fmaf(mu, na[s], munc));
-            int key = (__float_as_int(cost) & ~kColumnBits) | (8 * j + e);
+            int key = (__float_as_int(cost) & ~kColumnBits) | key_col<kHalf>(j, e);
             if constexpr (decltype(windowed)::value)
-              if (static_cast<unsigned>(cbase + 8 * j + e - lh[s].x) > static_cast<unsigned>(lh[s].y))
+              if (static_cast<unsigned>(cbase + key_col<kHalf>(j, e) - lh[s].x) >
+                  static_cast<unsigned>(lh[s].y))
                 key = INT_MAX;
             const int t = max(m1[s], key);
             m1[s] = min(m1[s], key);
