@@ -79,11 +79,17 @@ struct CandStage {
   float ys[kTileN];  // the segment's row, one copy per thread (each waits for its own copies only)
 };
 
+// Row-segment buffers in flight: FP16 keeps three, so that one barrier per segment suffices (the
+// buffer being filled was read two segments ago); TF32's tiles leave room for two only.
+__host__ __device__ constexpr int tc_buffers(bool half) {
+  return half ? 3 : 2;
+}
+
 // Shared-memory layout, the same on host and device.
 struct TcLayout {
   int lda, rs, wpix;  // A row stride (words), B tile row stride (words), pixels per B tile row
   int copy_words;     // one copy of a B tile (FP16 keeps two: aligned and shifted by one half)
-  int buf_words;      // one of the two B buffers
+  int buf_words;      // one of the tc_buffers B buffers
   size_t b_off, bx_off, ncmu_off, lohi_off, na_off, win_off, f_off, st_off, total;
 };
 
@@ -106,19 +112,20 @@ __host__ __device__ inline TcLayout tc_layout(int patch, bool half) {
   L.copy_words = patch * L.rs;
   L.buf_words = half ? 2 * L.copy_words : L.copy_words;
   const size_t a_bytes = static_cast<size_t>(kTileM) * L.lda * 4;
-  const size_t b_bytes = 2ull * L.buf_words * 4;
+  const size_t nb = tc_buffers(half);
+  const size_t b_bytes = nb * L.buf_words * 4;
   L.b_off = align16(a_bytes);
   // The final merge reuses A and B: kTileM rows of 32 entries.
   const size_t ab = L.b_off + align16(b_bytes);
   const size_t merge = static_cast<size_t>(kTileM) * 32 * sizeof(TopEntry);
   L.bx_off = align16(ab > merge ? ab : merge);
-  L.ncmu_off = L.bx_off + align16(2ull * kExtra * kLdx * 4);
-  L.lohi_off = L.ncmu_off + align16(2ull * kTileN * sizeof(float2));
-  L.na_off = L.lohi_off + align16(2ull * kTileM * sizeof(int2));
+  L.ncmu_off = L.bx_off + align16(nb * kExtra * kLdx * 4);
+  L.lohi_off = L.ncmu_off + align16(nb * kTileN * sizeof(float2));
+  L.na_off = L.lohi_off + align16(nb * kTileM * sizeof(int2));
   L.win_off = L.na_off + align16(kTileM * 4);
   L.f_off = L.win_off + align16(kTileM * sizeof(int4));
   L.st_off = L.f_off + align16(static_cast<size_t>(tc_main_words(patch, half)) * 4);
-  L.total = L.st_off + 2 * sizeof(CandStage);
+  L.total = L.st_off + nb * sizeof(CandStage);
   return L;
 }
 
@@ -287,10 +294,10 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
   if (split < items) issue(split, 0);
   cp_async_commit();
 
-  int n = 0;
-  for (int item = split; item < items; item += p.splits, ++n) {
-    const int buf = n & 1;
-    if (item + p.splits < items) issue(item + p.splits, buf ^ 1);
+  constexpr int kBufs = tc_buffers(kHalf);
+  int n = 0, buf = 0;
+  for (int item = split; item < items; item += p.splits, ++n, buf = buf + 1 == kBufs ? 0 : buf + 1) {
+    if (item + p.splits < items) issue(item + p.splits, buf + 1 == kBufs ? 0 : buf + 1);
     cp_async_commit();
 
     const int y = bb.y + item / segs, x0 = bb.x + (item % segs) * kTileN;
@@ -336,6 +343,9 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
       }
     }
     __syncthreads();
+    // A stop request, read by thread 0 at the end of every 16th segment (from mapped host
+    // memory, so not every time), is acted on after the next barrier by all alike.
+    if ((n & 15) == 0 && sStop) break;
 
     float acc[4][8][4];
 #pragma unroll
@@ -454,10 +464,8 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
       rank(std::false_type{});
     else
       rank(std::true_type{});
-    // A stop request is read every 16 segments (from mapped host memory, so not every time).
     if (tid == 0 && (n & 15) == 15 && p.stop) sStop = *p.stop;
-    __syncthreads();
-    if (sStop) break;
+    if constexpr (kBufs == 2) __syncthreads();  // the next segment's copies overwrite this buffer
   }
   cp_async_wait<0>();
   __syncthreads();
