@@ -79,6 +79,17 @@ struct CandStage {
   float ys[kTileN];  // the segment's row, one copy per thread (each waits for its own copies only)
 };
 
+// sF's word offset of feature word k0 + t (t < 8) for the fixed patch, computed: k0 is a
+// compile-time constant in the unrolled k loop, so this is a compare and two adds instead of a
+// shared-memory load that the fragment loads would have to wait for.
+template <int kPatch, bool kHalf>
+__device__ __forceinline__ int fixed_offset(int k0, int t, int rs) {
+  constexpr int rw = kHalf ? tc_row_halves(kPatch) / 2 : 3 * kPatch, real = kPatch * rw;
+  static_assert(rw >= 8, "a fragment's eight words cross at most one patch row");
+  const int k = k0 + t, row = k0 / rw + (t >= rw - k0 % rw ? 1 : 0), off = k + row * (rs - rw);
+  return k0 + 8 <= real || k < real ? off : (k & 3);
+}
+
 // Row-segment buffers in flight: FP16 keeps three, so that one barrier per segment suffices (the
 // buffer being filled was read two segments ago); TF32's tiles leave room for two only.
 __host__ __device__ constexpr int tc_buffers(bool half) {
@@ -264,24 +275,37 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
     }
     std::uint32_t* dst = sB + buf * L.buf_words;
     if constexpr (kHalf) {
-      // Copy c, word m of row dy = halves (2m + c, 2m + c + 1) of the row: from exh0 when the
-      // first is even, else from exh1. Rows run past the tile into the next pixels (finite).
+      // Copy c, word m of row dy = halves (h, h + 1), h = 2m + c of the row: from exh0 when h is
+      // even, else from exh1. Rows run past the tile into the next pixels (finite). Word
+      // i = (c·P + dy)·rs + m advances by kThreads < rs, so (c, dy, m) and h advance with at most
+      // one wrap of m per step.
+      static_assert(kThreads <= (3 * kTileN) / 2, "one row wrap per step");
       const int total = 2 * L.copy_words;
+      const long long ew3 = 3ll * lv.ew;
+      long long h = (static_cast<long long>(y - r) * lv.ew + (x0 - r)) * 3 + 2 * tid;
+      int m = tid, dy = 0;
       for (int i = tid; i < total; i += kThreads) {
-        const int c = i / L.copy_words, rem = i - c * L.copy_words, dy = rem / L.rs, m = rem - dy * L.rs;
-        const size_t h0 = (static_cast<size_t>(y - r + dy) * lv.ew + (x0 - r)) * 3 + 2 * m + c;
-        cp_async4(dst + i, (h0 & 1) ? lv.exh1 + (h0 - 1) / 2 : lv.exh0 + h0 / 2);
+        cp_async4(dst + i, ((h & 1) ? lv.exh1 : lv.exh0) + (h >> 1));
+        m += kThreads, h += 2 * kThreads;
+        if (m >= L.rs) {
+          m -= L.rs, h += ew3 - 2 * L.rs;
+          if (++dy == P) dy = 0, h += 1 - P * ew3;
+        }
       }
     } else {
+      // Pixel i = dy·wpix + px advances by kThreads < wpix: one wrap of px per step at most.
+      static_assert(kThreads <= kTileN, "one row wrap per step");
       const int total = P * L.wpix;
+      const std::uint32_t* row = lv.exb + static_cast<size_t>(y - r) * lv.ew * 3;
+      int px = tid, dy = 0;
       for (int i = tid; i < total; i += kThreads) {
-        const int dy = i / L.wpix, px = i - dy * L.wpix;
-        const int ex = min(x0 - r + px, lv.ew - 1);
-        const std::uint32_t* src = lv.exb + (static_cast<size_t>(y - r + dy) * lv.ew + ex) * 3;
+        const std::uint32_t* src = row + min(x0 - r + px, lv.ew - 1) * 3;
         std::uint32_t* o = dst + dy * L.rs + 3 * px;
         cp_async4(o, src);
         cp_async4(o + 1, src + 1);
         cp_async4(o + 2, src + 2);
+        px += kThreads;
+        if (px >= L.wpix) px -= L.wpix, ++dy, row += static_cast<size_t>(lv.ew) * 3;
       }
     }
   };
@@ -363,7 +387,13 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
     const std::uint32_t* Bb = sB + buf * L.buf_words + (kHalf ? 96 : 192) * wn + 12 * g;
 #pragma unroll(kPatch > 0 ? tc_main_words(kPatch, kHalf) / 8 : 1)
     for (int k0 = 0; k0 < mw; k0 += 8) {
-      const int f0 = sF[k0 + tq], f1 = sF[k0 + tq + 4];
+      int f0, f1;
+      if constexpr (kPatch > 0) {
+        f0 = fixed_offset<kPatch, kHalf>(k0, tq, L.rs);
+        f1 = fixed_offset<kPatch, kHalf>(k0, tq + 4, L.rs);
+      } else {
+        f0 = sF[k0 + tq], f1 = sF[k0 + tq + 4];
+      }
       unsigned b[8][2];
 #pragma unroll
       for (int j = 0; j < 8; ++j) {
