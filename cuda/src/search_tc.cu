@@ -42,6 +42,12 @@ static_assert(kLdx % 32 == 1, "the extra slots' rows must start one bank apart")
 [[maybe_unused]] __host__ __device__ constexpr int extra_col(int n) {
   return n + 4 * (n >> 5);
 }
+// The (μ·nc, μ) pairs: candidate n at n + n/8, so that the four tq of an epilogue load (16 or 8
+// candidates apart) fall on distinct banks.
+constexpr int kNcStride = kTileN + kTileN / 8;
+[[maybe_unused]] __host__ __device__ constexpr int ncmu_col(int n) {
+  return n + (n >> 3);
+}
 // The low bits of a ranking key that hold its column within the thread's share (key_col < 64).
 [[maybe_unused]] constexpr int kColumnBits = 63;
 
@@ -131,7 +137,7 @@ __host__ __device__ inline TcLayout tc_layout(int patch, bool half) {
   const size_t merge = static_cast<size_t>(kTileM) * 32 * sizeof(TopEntry);
   L.bx_off = align16(ab > merge ? ab : merge);
   L.ncmu_off = L.bx_off + align16(nb * kExtra * kLdx * 4);
-  L.lohi_off = L.ncmu_off + align16(nb * kTileN * sizeof(float2));
+  L.lohi_off = L.ncmu_off + align16(nb * kNcStride * sizeof(float2));
   L.na_off = L.lohi_off + align16(nb * kTileM * sizeof(int2));
   L.win_off = L.na_off + align16(kTileM * 4);
   L.f_off = L.win_off + align16(kTileM * sizeof(int4));
@@ -319,7 +325,7 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
   cp_async_commit();
 
   constexpr int kBufs = tc_buffers(kHalf);
-  int n = 0, buf = 0;
+  int n = 0, buf = 0, stop_seen = 0;
   for (int item = split; item < items; item += p.splits, ++n, buf = buf + 1 == kBufs ? 0 : buf + 1) {
     if (item + p.splits < items) issue(item + p.splits, buf + 1 == kBufs ? 0 : buf + 1);
     cp_async_commit();
@@ -345,7 +351,7 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
         }
         v[0] = c4.x, v[1] = c4.y, v[2] = c4.z, v[3] = xh, v[4] = yh;
       }
-      sNcMu[buf * kTileN + t] = make_float2(munc, mu);
+      sNcMu[buf * kNcStride + ncmu_col(t)] = make_float2(munc, mu);
       std::uint32_t* X = sBx + buf * kExtra * kLdx + extra_col(t);
 #pragma unroll
       for (int j = 0; j < 5; ++j) {
@@ -456,8 +462,8 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
       for (int s = 0; s < 8; ++s) m1[s] = m2[s] = INT_MAX;
 #pragma unroll
       for (int j = 0; j < 8; ++j) {
-        const float2 cm[2] = {sNcMu[buf * kTileN + cbase + key_col<kHalf>(j, 0)],
-                              sNcMu[buf * kTileN + cbase + key_col<kHalf>(j, 1)]};
+        const float2 cm[2] = {sNcMu[buf * kNcStride + ncmu_col(cbase + key_col<kHalf>(j, 0))],
+                              sNcMu[buf * kNcStride + ncmu_col(cbase + key_col<kHalf>(j, 1))]};
 #pragma unroll
         for (int s = 0; s < 8; ++s)
 #pragma unroll
@@ -494,32 +500,38 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
       rank(std::false_type{});
     else
       rank(std::true_type{});
-    if (tid == 0 && (n & 15) == 15 && p.stop) sStop = *p.stop;
+    // Thread 0 reads the stop flag (mapped host memory, a slow read) one segment before it
+    // publishes it, so that nobody waits for the read.
+    if (tid == 0 && p.stop) {
+      if ((n & 15) == 14) stop_seen = *p.stop;
+      if ((n & 15) == 15) sStop = stop_seen;
+    }
     if constexpr (kBufs == 2) __syncthreads();  // the next segment's copies overwrite this buffer
   }
   cp_async_wait<0>();
   __syncthreads();
 
-  // Merge: 32 entries per slot (16 threads x 2), keep the best kTopK.
+  // Merge: 32 entries per slot (16 threads x 2), keep the best kTopK. Entry j of slot `row` is
+  // at j·kTileM + row, so that the merging threads' reads are consecutive.
   TopEntry* M = reinterpret_cast<TopEntry*>(smem);
 #pragma unroll
   for (int s = 0; s < 8; ++s) {
     const int row = wm * 64 + 16 * (s >> 1) + 8 * (s & 1) + g;
     const int slot = wn * 8 + tq * 2;
-    M[row * 32 + slot] = TopEntry{b1[s], i1[s]};
-    M[row * 32 + slot + 1] = TopEntry{b2[s], i2[s]};
+    M[slot * kTileM + row] = TopEntry{b1[s], i1[s]};
+    M[(slot + 1) * kTileM + row] = TopEntry{b2[s], i2[s]};
   }
   __syncthreads();
   if (tid < kTileM) {
-    TopEntry* m = M + tid * 32;
+    TopEntry* m = M + tid;
     TopEntry* out = p.part + (static_cast<size_t>(tile * p.splits + split) * kTileM + tid) * kTopK;
     for (int k = 0; k < kTopK; ++k) {
       int bi = 0;
       for (int j = 1; j < 32; ++j)
-        if (m[j].cost < m[bi].cost) bi = j;
-      out[k] = m[bi];
-      m[bi].cost = CUDART_INF_F;
-      m[bi].index = -1;
+        if (m[j * kTileM].cost < m[bi * kTileM].cost) bi = j;
+      out[k] = m[bi * kTileM];
+      m[bi * kTileM].cost = CUDART_INF_F;
+      m[bi * kTileM].index = -1;
     }
   }
 #endif
