@@ -77,6 +77,11 @@ __host__ __device__ constexpr int key_col(int j, int e) {
 // One row segment's per-candidate inputs, copied (cp.async) one segment ahead with its B tile so
 // that their global-memory latency is hidden behind the previous segment's work. Thread t copies
 // and later reads candidate t's own entries. The valid flag comes as the aligned word holding it.
+static_assert(kThreads == kTileN && kTileM <= kThreads,
+              "one thread per candidate of a segment (and per site for the window bounds)");
+// FP16 tile rows read past the last exemplar pixel by at most one row stride (plus the shifted
+// copy's half); exh0 / exh1 end with kHalfPad zero halves for that.
+static_assert(2 * ((3 * (kTileN + kMaxTcPatch - 1) + 3) / 2 + 3) + 2 <= kHalfPad, "FP16 row over-read");
 struct CandStage {
   float4 cand[kTileN];
   std::int32_t counts[kTileN];
@@ -119,7 +124,9 @@ __host__ __device__ inline TcLayout tc_layout(int patch, bool half) {
   L.lda = tc_ka(patch, half) + 4;  // ≡ 4 (mod 8) words: the 8x4 fragment reads hit 32 distinct banks
   L.wpix = kTileN + patch - 1;
   // FP16 rows hold at least one half more than the tile's 3·wpix, so that the last candidate's
-  // padding pair stays inside the row; every word is loaded (finite) and meets a zero in A.
+  // padding pair stays inside the row; every FP16 word is loaded (finite) and meets a zero in A.
+  // TF32 rows leave their last rs − 3·wpix words unwritten; no fragment reads them (the padding
+  // words of the k loop read words k mod 4 of the first row).
   // A row stride ≡ the words of a patch row (mod 4) gives the four words of a fragment load
   // (k0 + tq) four distinct residues mod 4, which with the candidates' 12g word offsets
   // (cand_word) makes every B fragment load conflict-free.
@@ -132,7 +139,7 @@ __host__ __device__ inline TcLayout tc_layout(int patch, bool half) {
   const size_t nb = tc_buffers(half);
   const size_t b_bytes = nb * L.buf_words * 4;
   L.b_off = align16(a_bytes);
-  // The final merge reuses A and B: kTileM rows of 32 entries.
+  // The final merge reuses A and B: 32 entries for each of the kTileM sites.
   const size_t ab = L.b_off + align16(b_bytes);
   const size_t merge = static_cast<size_t>(kTileM) * 32 * sizeof(TopEntry);
   L.bx_off = align16(ab > merge ? ab : merge);
@@ -211,7 +218,7 @@ __device__ __forceinline__ void mma_f16(float* c, unsigned a0, unsigned a1, unsi
 #endif
 
 // One block per (tile of 128 slots, split); the split takes every splits-th row segment of the
-// tile's union window. Row segments are double-buffered through cp.async. kPatch > 0 fixes the
+// tile's union window. Row segments come through cp.async, tc_buffers at a time. kPatch > 0 fixes the
 // patch size at compile time (the default 7): the k loop then unrolls whole and the compiler can
 // load the next fragments while the tensor cores work; 0 reads it from the level. kHalf: FP16
 // features (m16n8k16) instead of TF32.
@@ -373,8 +380,8 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
       }
     }
     __syncthreads();
-    // A stop request, read by thread 0 at the end of every 16th segment (from mapped host
-    // memory, so not every time), is acted on after the next barrier by all alike.
+    // A stop request (read by thread 0 at segment n ≡ 14 mod 16 from mapped host memory and
+    // published at n ≡ 15, below) is acted on after the barrier of n ≡ 0 by all alike.
     if ((n & 15) == 0 && sStop) break;
 
     float acc[4][8][4];
@@ -511,15 +518,15 @@ __global__ void __launch_bounds__(kThreads, 1) tc_search(TcArgs p) {
   cp_async_wait<0>();
   __syncthreads();
 
-  // Merge: 32 entries per slot (16 threads x 2), keep the best kTopK. Entry j of slot `row` is
+  // Merge: 32 entries per site (16 threads x 2), keep the best kTopK. Entry j of site `row` is
   // at j·kTileM + row, so that the merging threads' reads are consecutive.
   TopEntry* M = reinterpret_cast<TopEntry*>(smem);
 #pragma unroll
   for (int s = 0; s < 8; ++s) {
     const int row = wm * 64 + 16 * (s >> 1) + 8 * (s & 1) + g;
-    const int slot = wn * 8 + tq * 2;
-    M[slot * kTileM + row] = TopEntry{b1[s], i1[s]};
-    M[(slot + 1) * kTileM + row] = TopEntry{b2[s], i2[s]};
+    const int entry = wn * 8 + tq * 2;
+    M[entry * kTileM + row] = TopEntry{b1[s], i1[s]};
+    M[(entry + 1) * kTileM + row] = TopEntry{b2[s], i2[s]};
   }
   __syncthreads();
   if (tid < kTileM) {
