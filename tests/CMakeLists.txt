@@ -38,6 +38,15 @@ if(RETARGET_CUDA_ENABLED)
   target_compile_definitions(retarget_cuda_tests PRIVATE ${RETARGET_TEST_DEFINITIONS} RETARGET_CUDA_FULL_BUILD=1)
   target_compile_options(retarget_cuda_tests PRIVATE ${RETARGET_WARNINGS})
   gtest_discover_tests(retarget_cuda_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
+
+  # cuda/ must configure and build on its own, with no OpenCV (the GPU machine has none): an
+  # OpenCV include slipping into what it compiles fails here, since Debian keeps OpenCV's headers
+  # off the default include path. One architecture (7.5, no tensor-core image) keeps it ~30 s.
+  set(RETARGET_CUDA_STANDALONE_DIR ${CMAKE_BINARY_DIR}/cuda-standalone)
+  add_test(NAME CudaStandaloneBuildWithoutOpenCV
+           COMMAND ${CMAKE_COMMAND} -E env --unset=OpenCV_DIR sh -c
+                   "${CMAKE_COMMAND} -S ${PROJECT_SOURCE_DIR}/cuda -B ${RETARGET_CUDA_STANDALONE_DIR} -G Ninja -DRETARGET_CUDA_ARCHITECTURES=75 && ${CMAKE_COMMAND} --build ${RETARGET_CUDA_STANDALONE_DIR} --target retarget_cuda_tests bench_cuda_synthesis")
+  set_tests_properties(CudaStandaloneBuildWithoutOpenCV PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 endif()
 
 if(RETARGET_BUILD_BENCHMARKS)

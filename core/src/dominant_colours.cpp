@@ -10,6 +10,7 @@
 #include <random>
 
 #include "cv_bridge.hpp"
+#include "lab_conversion.hpp"
 #include "retarget/error.hpp"
 
 namespace retarget::detail {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "cv_bridge.hpp"
+#include "lab_conversion.hpp"
 #include "retarget/error.hpp"
 
 namespace retarget {

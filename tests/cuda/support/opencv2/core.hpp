@@ -1,5 +1,5 @@
-// Test-only stand-in for the two OpenCV calls core's synthesis.cpp makes (cv::resize with
-// INTER_AREA and INTER_LINEAR on our Image buffers), so that the standalone cuda/ build — on the GPU
+// Test-only stand-in for the OpenCV calls core's synthesis.cpp makes (cv::resize with INTER_AREA
+// and INTER_LINEAR on our Image buffers, and band_sums.hpp's cv::parallel_for_, run serially here), so that the standalone cuda/ build — on the GPU
 // machine, which has no OpenCV — runs the engine's own synthesize() against the CPU reference and
 // the CUDA backend. Only the pieces cv_bridge.hpp and synthesis.cpp use exist; the full build uses
 // the real OpenCV and never sees this directory. INTER_AREA here is exact area averaging (what
@@ -49,5 +49,16 @@ class Mat {
  private:
   int type_ = 0;
 };
+
+// Serial: band_sums adds its bands' sums in band order, so the result is the same bits as with
+// OpenCV's thread pool.
+struct Range {
+  int start = 0, end = 0;
+  Range(int s, int e) : start(s), end(e) {}
+};
+template <class Body>
+void parallel_for_(const Range& range, const Body& body) {
+  body(range);
+}
 
 }  // namespace cv
