@@ -39,13 +39,13 @@ if(RETARGET_CUDA_ENABLED)
   target_compile_options(retarget_cuda_tests PRIVATE ${RETARGET_WARNINGS})
   gtest_discover_tests(retarget_cuda_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
 
-  # cuda/ must configure and build on its own, with no OpenCV (the GPU machine has none): an
-  # OpenCV include slipping into what it compiles fails here, since Debian keeps OpenCV's headers
-  # off the default include path. One architecture (7.5, no tensor-core image) keeps it ~30 s.
+  # cuda/ must configure, build and run its tests on its own, with no OpenCV (the GPU machine has
+  # none): an OpenCV include slipping into what it compiles fails here, since Debian keeps OpenCV's
+  # headers off the default include path. One architecture (7.5, no tensor-core image) keeps it
+  # ~30 s; its CUDA tests skip where no GPU is usable, as the full build's do.
   set(RETARGET_CUDA_STANDALONE_DIR ${CMAKE_BINARY_DIR}/cuda-standalone)
   add_test(NAME CudaStandaloneBuildWithoutOpenCV
-           COMMAND ${CMAKE_COMMAND} -E env --unset=OpenCV_DIR sh -c
-                   "${CMAKE_COMMAND} -S ${PROJECT_SOURCE_DIR}/cuda -B ${RETARGET_CUDA_STANDALONE_DIR} -G Ninja -DRETARGET_CUDA_ARCHITECTURES=75 && ${CMAKE_COMMAND} --build ${RETARGET_CUDA_STANDALONE_DIR} --target retarget_cuda_tests bench_cuda_synthesis")
+           COMMAND sh -c "${CMAKE_COMMAND} -S '${PROJECT_SOURCE_DIR}/cuda' -B '${RETARGET_CUDA_STANDALONE_DIR}' -G '${CMAKE_GENERATOR}' -DRETARGET_CUDA_ARCHITECTURES=75 && ${CMAKE_COMMAND} --build '${RETARGET_CUDA_STANDALONE_DIR}' --target retarget_cuda_tests bench_cuda_synthesis && '${RETARGET_CUDA_STANDALONE_DIR}/retarget_cuda_tests' --gtest_brief=1")
   set_tests_properties(CudaStandaloneBuildWithoutOpenCV PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 endif()
 
