@@ -45,7 +45,10 @@ if(RETARGET_CUDA_ENABLED)
   # ~30 s; its CUDA tests skip where no GPU is usable, as the full build's do.
   set(RETARGET_CUDA_STANDALONE_DIR ${CMAKE_BINARY_DIR}/cuda-standalone)
   add_test(NAME CudaStandaloneBuildWithoutOpenCV
-           COMMAND sh -c "${CMAKE_COMMAND} -S '${PROJECT_SOURCE_DIR}/cuda' -B '${RETARGET_CUDA_STANDALONE_DIR}' -G '${CMAKE_GENERATOR}' -DRETARGET_CUDA_ARCHITECTURES=75 && ${CMAKE_COMMAND} --build '${RETARGET_CUDA_STANDALONE_DIR}' --target retarget_cuda_tests bench_cuda_synthesis && '${RETARGET_CUDA_STANDALONE_DIR}/retarget_cuda_tests' --gtest_brief=1")
+           COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${PROJECT_SOURCE_DIR}/cuda ${RETARGET_CUDA_STANDALONE_DIR}
+                   --build-generator ${CMAKE_GENERATOR} --build-noclean --build-target retarget_cuda_tests
+                   --build-target bench_cuda_synthesis --build-options -DRETARGET_CUDA_ARCHITECTURES=75
+                   --test-command ${RETARGET_CUDA_STANDALONE_DIR}/retarget_cuda_tests --gtest_brief=1)
   set_tests_properties(CudaStandaloneBuildWithoutOpenCV PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 endif()
 
