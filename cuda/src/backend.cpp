@@ -147,7 +147,11 @@ class SafeCudaBackend final : public retarget::SynthesisBackend {
     stats_.device = gpu_.context().device_name();
   }
 
-  const char* name() const override { return on_cpu_ ? "cuda+cpu" : "cuda"; }
+  // "cpu" when every level went to the CPU for want of a tensor-core path (cpu_without_tensor_path).
+  const char* name() const override {
+    if (cpu_levels_ > 0 && cpu_levels_ == stats_.levels.size()) return "cpu";
+    return on_cpu_ || cpu_levels_ > 0 ? "cuda+cpu" : "cuda";
+  }
   const BackendStats& stats() const { return stats_; }
 
   retarget::BackendReport report() const override {
@@ -167,7 +171,20 @@ class SafeCudaBackend final : public retarget::SynthesisBackend {
     cpu_ready_ = false;
     // Later levels are larger, so only a smaller one gets another try on the device.
     if (on_cpu_ && level_bytes_ < failed_bytes_) on_cpu_ = false;
-    if (!on_cpu_) {
+    level_on_cpu_ = false;
+    std::string why;
+    if (!on_cpu_ && options_.cpu_without_tensor_path && !gpu_.context().tensor_path(ex.patch_size, &why)) {
+      level_on_cpu_ = true;
+      ++cpu_levels_;
+      stats_.levels.back().path = "cpu";
+      if (stats_.fallback.empty()) {
+        stats_.fallback = "the CUDA device " + stats_.device + " has no tensor-core search for " +
+                          std::to_string(ex.patch_size) + "x" + std::to_string(ex.patch_size) + " patches (" +
+                          why + "): the CPU runs the synthesis, faster there than the device's exact kernel";
+        say(stats_.fallback);
+      }
+    }
+    if (!on_cpu_ && !level_on_cpu_) {
       gpu_.context().reset_stats();
       try {
         gpu_.begin_level(ex, job);
@@ -182,7 +199,7 @@ class SafeCudaBackend final : public retarget::SynthesisBackend {
 
   void nearest_neighbours(const retarget::SearchRequest& rq, std::span<retarget::Match> matches,
                           const retarget::JobControl& job) override {
-    if (!on_cpu_) {
+    if (!on_cpu_ && !level_on_cpu_) {
       try {
         gpu_.nearest_neighbours(rq, matches, job);
         stats_.levels.back().counters = gpu_.context().stats();
@@ -195,7 +212,7 @@ class SafeCudaBackend final : public retarget::SynthesisBackend {
   }
 
   void vote(const retarget::VoteRequest& rq, const retarget::JobControl& job) override {
-    if (!on_cpu_) {
+    if (!on_cpu_ && !level_on_cpu_) {
       try {
         gpu_.vote(rq, job);
         stats_.levels.back().counters = gpu_.context().stats();
@@ -240,6 +257,10 @@ class SafeCudaBackend final : public retarget::SynthesisBackend {
         std::string("CUDA out of memory while ") + when + " (" + e.what() + "): the CPU takes over";
     if (!stats_.levels.empty()) stats_.levels.back().path = "cpu";
     stats_.fallback = msg;
+    say(msg);
+  }
+
+  void say(const std::string& msg) const {
     if (options_.on_message)
       options_.on_message(msg);
     else
@@ -259,6 +280,8 @@ class SafeCudaBackend final : public retarget::SynthesisBackend {
   BackendOptions options_;
   std::unique_ptr<retarget::SynthesisBackend> cpu_;
   bool on_cpu_ = false, cpu_ready_ = false;
+  bool level_on_cpu_ = false;   // this level runs on the CPU for want of a tensor-core path
+  std::size_t cpu_levels_ = 0;  // levels that did
   std::vector<float> colour_;
   std::vector<std::uint8_t> mask_;
   retarget::ExemplarLevel level_;
@@ -293,7 +316,10 @@ retarget::BackendFactory backend_factory(BackendOptions options) {
                    std::string& note) -> std::unique_ptr<retarget::SynthesisBackend> {
     if (choice == retarget::BackendChoice::cpu) return retarget::make_cpu_backend();
     std::string why;
-    if (auto gpu = make_cuda_backend(&why, options)) return gpu;
+    BackendOptions o = options;
+    o.cpu_without_tensor_path =
+        choice == retarget::BackendChoice::automatic && o.path == SearchPath::automatic;
+    if (auto gpu = make_cuda_backend(&why, o)) return gpu;
     if (choice == retarget::BackendChoice::cuda)
       throw Error(ErrorKind::usage, "the CUDA backend is not available: " + why);
     note = "no CUDA device (" + why + "): using the CPU";

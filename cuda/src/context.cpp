@@ -339,6 +339,30 @@ struct Context::Impl {
            sat[static_cast<std::size_t>(w.y0) * W + w.x0];
   }
 
+  // Whether a level with this patch size ranks on the tensor cores (`half`: in FP16, else TF32)
+  // or runs the exact kernel alone, and why, in words, when it cannot use them.
+  bool tensor_path(int patch_size, bool& half_out, std::string* why_not) const {
+    half_out = false;
+    auto kib = [](std::size_t bytes) { return std::to_string((bytes + 1023) / 1024) + " KB"; };
+    std::string why;
+    const bool f16 = options.path != SearchPath::tensor_tf32;
+    if (options.path == SearchPath::exact_simt)
+      why = "the exact path was asked for";
+    else if (!tc_built)
+      why = "this build has no tensor-core kernel for compute capability " + std::to_string(cc_major) + "." +
+            std::to_string(cc_minor) + " (it needs 8.0 or newer)";
+    else if (patch_size > kMaxTcPatch)
+      why = std::to_string(patch_size) + "x" + std::to_string(patch_size) +
+            " patches exceed the tensor-core tiles' " + std::to_string(kMaxTcPatch) + "x" +
+            std::to_string(kMaxTcPatch);
+    else if (tc_shared_bytes(patch_size, f16) > smem_optin)
+      why = "its tiles need " + kib(tc_shared_bytes(patch_size, f16)) +
+            " of shared memory per block, the device allows " + kib(smem_optin);
+    if (why_not) *why_not = why;
+    half_out = why.empty() && f16;
+    return why.empty();
+  }
+
   Status begin_level(const LevelDesc& d, const std::stop_token& stop);
   Status search(const SearchDesc& d, Match* matches, const std::stop_token& stop);
   Status vote(const VoteDesc& d, const std::stop_token& stop);
@@ -396,10 +420,7 @@ Status Context::Impl::begin_level(const LevelDesc& d, const std::stop_token& sto
     }
   }
 
-  const bool want_tc = options.path != SearchPath::exact_simt;
-  half = options.path != SearchPath::tensor_tf32;
-  tc = want_tc && tc_built && patch <= kMaxTcPatch && tc_shared_bytes(patch, half) <= smem_optin;
-  half = half && tc;
+  tc = tensor_path(patch, half, nullptr);
   RC_TRY(dev(d_rgb, rgb_bytes));
   RC_TRY(dev(d_ex4, npix * 16));
   RC_TRY(dev(d_valid, (npix + 3) / 4 * 4));  // the tensor-core search copies whole aligned words
@@ -798,6 +819,10 @@ void Context::release() {
   if (impl_->use_device().ok()) impl_->release_all();
 }
 
+bool Context::tensor_path(int patch_size, std::string* why_not) const {
+  bool half = false;
+  return impl_->tensor_path(patch_size, half, why_not);
+}
 const char* Context::path_name() const {
   return !impl_->tc ? "exact_simt" : impl_->half ? "tensor_f16" : "tensor_tf32";
 }

@@ -67,6 +67,54 @@ TEST(CudaSynthesis, RealPhoto) {
                     "real photo T 55%");
 }
 
+// `auto` keeps a level on the device only where the tensor cores rank it: 9x9 patches exceed the
+// tiles on every device, so there the automatic choice runs the CPU reference (saying so once)
+// and gives its result, while an explicit `cuda` runs the exact kernel; 7x7 patches stay on the
+// device wherever it has a tensor-core path for them (not on Ampere and Ada consumer cards).
+TEST(CudaSynthesis, AutomaticLeavesExactOnlyLevelsToTheCpu) {
+  CUDA_BACKEND_OR_SKIP(probe, {});
+  const retarget::SynthesisInput in = cuda_inputs::scaled_input(cuda_inputs::photo_like(120, 80, 9), 77);
+  retarget::SynthesisOptions p9;
+  p9.patch_size = 9;
+  auto cpu = retarget::make_cpu_backend();
+  const retarget::SynthesisResult ref = retarget::synthesize(in, p9, *cpu);
+
+  std::vector<std::string> messages;
+  retarget_cuda::BackendOptions o;
+  o.on_message = [&](const std::string& m) { messages.push_back(m); };
+  std::string note;
+  auto chosen = retarget_cuda::backend_factory(o)(retarget::BackendChoice::automatic, note);
+  const retarget::SynthesisResult got = retarget::synthesize(in, p9, *chosen);
+  ASSERT_EQ(messages.size(), 1u);
+  std::printf("[ auto, 9x9 ] %s\n", messages[0].c_str());
+  EXPECT_NE(messages[0].find("no tensor-core search for 9x9 patches"), std::string::npos) << messages[0];
+  EXPECT_STREQ(chosen->name(), "cpu");
+  const retarget_cuda::BackendStats* stats = retarget_cuda::backend_stats(*chosen);
+  ASSERT_NE(stats, nullptr);
+  ASSERT_EQ(stats->levels.size(), ref.levels.size());
+  for (const retarget_cuda::LevelStats& l : stats->levels) EXPECT_EQ(l.path, "cpu");
+  EXPECT_EQ(mean_abs_diff(ref.output, got.output), 0.0);  // the CPU reference did all of it
+
+  auto forced = retarget_cuda::backend_factory(o)(retarget::BackendChoice::cuda, note);
+  retarget::synthesize(in, p9, *forced);
+  EXPECT_STREQ(forced->name(), "cuda");
+  for (const retarget_cuda::LevelStats& l : retarget_cuda::backend_stats(*forced)->levels)
+    EXPECT_EQ(l.path, "exact_simt");
+  EXPECT_EQ(messages.size(), 1u);
+
+  std::unique_ptr<retarget_cuda::Context> ctx;
+  ASSERT_TRUE(retarget_cuda::Context::create({}, ctx).ok());
+  std::string why;
+  const bool tensor7 = ctx->tensor_path(7, &why);
+  auto seven = retarget_cuda::backend_factory(o)(retarget::BackendChoice::automatic, note);
+  retarget::synthesize(in, {}, *seven);
+  std::printf("[ auto, 7x7 ] %s on %s%s\n", seven->name(),
+              retarget_cuda::backend_stats(*seven)->device.c_str(),
+              tensor7 ? "" : (" (" + why + ")").c_str());
+  EXPECT_STREQ(seven->name(), tensor7 ? "cuda" : "cpu");
+  EXPECT_EQ(messages.size(), tensor7 ? 1u : 2u);
+}
+
 // Out of device memory: the CPU takes over, with a message, and the job completes.
 TEST(CudaSynthesis, OutOfMemoryFallsBackToCpu) {
   const retarget::SynthesisInput in = cuda_inputs::scaled_input(cuda_inputs::photo_like(160, 107, 8), 99);

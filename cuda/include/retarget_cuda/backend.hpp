@@ -27,6 +27,12 @@ struct BackendOptions {
   std::size_t memory_limit = 0;  // see ContextOptions (tests force the out-of-memory fallback with it)
   bool cpu_fallback = true;      // on out-of-memory hand over to the CPU; false: throw Error(internal)
   std::function<void(const std::string&)> on_message;  // fallback notices; empty = standard error
+  // Levels that this device could search only with the exact CUDA-core kernel (no tensor-core
+  // path for the patch size: compute capability below 8.0, or tiles larger than the shared memory
+  // of Ampere and Ada consumer cards) run on the CPU reference instead, whose pruned exact search
+  // is several times faster than that brute force (cuda/NOTES.md). backend_factory sets it for
+  // `auto`; an explicit `cuda` keeps every level on the device.
+  bool cpu_without_tensor_path = false;
 };
 
 // The CUDA backend (name() "cuda"), or nullptr with the reason in *why_not (e.g. "CUDA driver
@@ -36,20 +42,23 @@ std::unique_ptr<retarget::SynthesisBackend> make_cuda_backend(std::string* why_n
                                                               const BackendOptions& options = {});
 
 // The engine's backend selection: cpu -> the CPU reference; cuda -> the CUDA backend, or
-// Error(usage) "the CUDA backend is not available: <reason>"; automatic -> CUDA when available,
-// else the CPU with note = "no CUDA device (<reason>): using the CPU".
+// Error(usage) "the CUDA backend is not available: <reason>"; automatic -> CUDA when available
+// (with cpu_without_tensor_path, unless options.path names a path), else the CPU with
+// note = "no CUDA device (<reason>): using the CPU".
 retarget::BackendFactory backend_factory(BackendOptions options = {});
 
 // What a CUDA backend did, per level (begin_level opens a new entry).
 struct LevelStats {
   int exemplar_width = 0, exemplar_height = 0;
-  std::string path;  // "tensor_f16", "tensor_tf32", "exact_simt" or "cpu" (after an out-of-memory fallback)
-  Stats counters;    // the context's counters for this level
+  // "tensor_f16", "tensor_tf32", "exact_simt" or "cpu" (after an out-of-memory fallback, or with
+  // cpu_without_tensor_path where the device has no tensor-core path)
+  std::string path;
+  Stats counters;  // the context's counters for this level
 };
 struct BackendStats {
   std::string device;  // e.g. "NVIDIA H100 80GB HBM3"
   std::vector<LevelStats> levels;
-  std::string fallback;  // the out-of-memory notice, empty if the GPU did all the work
+  std::string fallback;  // the out-of-memory or no-tensor-path notice, empty if the GPU did all the work
 };
 // The statistics of a backend made by make_cuda_backend, else nullptr.
 const BackendStats* backend_stats(const retarget::SynthesisBackend& backend);

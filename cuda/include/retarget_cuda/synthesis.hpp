@@ -121,6 +121,9 @@ class Context {
 
   // Frees the pools (the next call allocates again).
   void release();
+  // Whether levels with this patch size rank on the tensor cores on this device (with this
+  // context's path option); else the exact kernel does all the work, and *why_not says why.
+  bool tensor_path(int patch_size, std::string* why_not = nullptr) const;
   // "tensor_f16", "tensor_tf32" or "exact_simt": the M-step's path for interior sites at this level.
   const char* path_name() const;
   const std::string& device_name() const;
