@@ -43,7 +43,8 @@ else()
   set(RETARGET_CUDA_CORE retarget_core)
 endif()
 
-add_library(retarget_cuda STATIC src/device.cu src/search_exact.cu src/search_tc.cu src/context.cpp src/backend.cpp)
+add_library(retarget_cuda STATIC src/device.cu src/search_exact.cu src/search_tc.cu src/context.cpp src/path_choice.cpp
+                          src/backend.cpp)
 target_include_directories(retarget_cuda PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${RETARGET_CORE_DIR}/include)
 set_target_properties(retarget_cuda PROPERTIES CUDA_STANDARD 17 CUDA_ARCHITECTURES "${CMAKE_CUDA_ARCHITECTURES}"
                                                POSITION_INDEPENDENT_CODE ON)
@@ -59,6 +60,7 @@ if(RETARGET_CUDA_STANDALONE)
   file(GLOB RETARGET_CUDA_TEST_SOURCES CONFIGURE_DEPENDS ${RETARGET_CUDA_TEST_DIR}/*.cpp)
   add_executable(retarget_cuda_tests ${RETARGET_CUDA_TEST_SOURCES})
   target_link_libraries(retarget_cuda_tests PRIVATE retarget_cuda GTest::gtest_main)
+  target_include_directories(retarget_cuda_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)  # tests of cuda/ internals
   target_compile_options(retarget_cuda_tests PRIVATE ${RETARGET_WARNINGS})
   gtest_discover_tests(retarget_cuda_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
 endif()

@@ -35,6 +35,7 @@ if(RETARGET_CUDA_ENABLED)
   file(GLOB RETARGET_CUDA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cuda/*.cpp)
   add_executable(retarget_cuda_tests ${RETARGET_CUDA_TEST_SOURCES})
   target_link_libraries(retarget_cuda_tests PRIVATE retarget_cuda retarget_core GTest::gtest_main)
+  target_include_directories(retarget_cuda_tests PRIVATE ${PROJECT_SOURCE_DIR}/cuda/src)  # tests of cuda/ internals
   target_compile_definitions(retarget_cuda_tests PRIVATE ${RETARGET_TEST_DEFINITIONS} RETARGET_CUDA_FULL_BUILD=1)
   target_compile_options(retarget_cuda_tests PRIVATE ${RETARGET_WARNINGS})
   gtest_discover_tests(retarget_cuda_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "kernels.hpp"
+#include "path_choice.hpp"
 #include "retarget_cuda/synthesis.hpp"
 
 namespace retarget_cuda {
@@ -339,28 +340,9 @@ struct Context::Impl {
            sat[static_cast<std::size_t>(w.y0) * W + w.x0];
   }
 
-  // Whether a level with this patch size ranks on the tensor cores (`half`: in FP16, else TF32)
-  // or runs the exact kernel alone, and why, in words, when it cannot use them.
   bool tensor_path(int patch_size, bool& half_out, std::string* why_not) const {
-    half_out = false;
-    auto kib = [](std::size_t bytes) { return std::to_string((bytes + 1023) / 1024) + " KB"; };
-    std::string why;
-    const bool f16 = options.path != SearchPath::tensor_tf32;
-    if (options.path == SearchPath::exact_simt)
-      why = "the exact path was asked for";
-    else if (!tc_built)
-      why = "this build has no tensor-core kernel for compute capability " + std::to_string(cc_major) + "." +
-            std::to_string(cc_minor) + " (it needs 8.0 or newer)";
-    else if (patch_size > kMaxTcPatch)
-      why = std::to_string(patch_size) + "x" + std::to_string(patch_size) +
-            " patches exceed the tensor-core tiles' " + std::to_string(kMaxTcPatch) + "x" +
-            std::to_string(kMaxTcPatch);
-    else if (tc_shared_bytes(patch_size, f16) > smem_optin)
-      why = "its tiles need " + kib(tc_shared_bytes(patch_size, f16)) +
-            " of shared memory per block, the device allows " + kib(smem_optin);
-    if (why_not) *why_not = why;
-    half_out = why.empty() && f16;
-    return why.empty();
+    return tensor_path_for({cc_major, cc_minor, tc_built, smem_optin}, patch_size, options.path, half_out,
+                           why_not);
   }
 
   Status begin_level(const LevelDesc& d, const std::stop_token& stop);
