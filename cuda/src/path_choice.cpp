@@ -7,7 +7,12 @@ namespace retarget_cuda::detail {
 bool tensor_path_for(const DeviceLimits& device, int patch_size, SearchPath path, bool& half,
                      std::string* why_not) {
   auto kib = [](std::size_t bytes) { return std::to_string((bytes + 1023) / 1024) + " KB"; };
-  const bool f16 = path != SearchPath::tensor_tf32;
+  // FP16 ranks at twice TF32's rate, but its tiles are larger: `automatic` takes TF32 where only
+  // its tiles fit (the A100's 5x5).
+  bool f16 = path != SearchPath::tensor_tf32;
+  if (path == SearchPath::automatic && tc_shared_bytes(patch_size, true) > device.smem_optin &&
+      patch_size <= kMaxTcPatch)
+    f16 = false;
   std::string why;
   if (path == SearchPath::exact_simt)
     why = "the exact path was asked for";

@@ -16,7 +16,8 @@ struct DeviceLimits {
   std::size_t smem_optin = 0;  // shared memory a block may opt in to (cudaDeviceProp)
 };
 
-// True when levels with this patch size rank on the tensor cores (half: in FP16, else TF32);
+// True when levels with this patch size rank on the tensor cores (half: in FP16, else TF32;
+// `automatic` prefers FP16 and takes TF32 where only its smaller tiles fit);
 // false with the reason in *why_not when the exact kernel must do all the work.
 bool tensor_path_for(const DeviceLimits& device, int patch_size, SearchPath path, bool& half,
                      std::string* why_not);

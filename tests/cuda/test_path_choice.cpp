@@ -23,10 +23,13 @@ const DeviceLimits kA100{8, 0, true, 166912};    // 163 KB
 const DeviceLimits kAda{8, 9, true, 101376};     // RTX 4090, L4, L40: 99 KB (RTX 30xx, A10 alike)
 const DeviceLimits kTuring{7, 5, false, 65536};  // T4, RTX 20xx: no tensor-core kernel is built
 
-bool tensor(const DeviceLimits& d, int patch, SearchPath path, std::string* why = nullptr) {
+bool tensor(const DeviceLimits& d, int patch, SearchPath path, std::string* why = nullptr,
+            bool* f16 = nullptr) {
   bool half = false;
   const bool tc = tensor_path_for(d, patch, path, half, why);
-  EXPECT_EQ(half, tc && path != SearchPath::tensor_tf32) << "patch " << patch;
+  if (!tc || path == SearchPath::tensor_tf32) EXPECT_FALSE(half) << "patch " << patch;
+  if (tc && path == SearchPath::tensor_f16) EXPECT_TRUE(half) << "patch " << patch;
+  if (f16) *f16 = half;
   return tc;
 }
 
@@ -61,11 +64,19 @@ TEST(CudaPathChoice, TuringHasNoTensorKernel) {
 }
 
 TEST(CudaPathChoice, A100FitsOnlyTheSmallerTiles) {
-  // 163 KB: the 7x7 tiles (FP16 210 KB, TF32 195 KB) do not fit, the 3x3 ones (139 / 108 KB) do.
+  // 163 KB: the 7x7 tiles (FP16 210 KB, TF32 195 KB) do not fit, the 3x3 ones (139 / 108 KB) do,
+  // and of the 5x5 ones (171 / 145 KB) only TF32's, which `automatic` then takes.
   EXPECT_FALSE(tensor(kA100, 7, SearchPath::automatic));
   EXPECT_FALSE(tensor(kA100, 7, SearchPath::tensor_tf32));
-  EXPECT_TRUE(tensor(kA100, 3, SearchPath::automatic));
+  bool f16 = false;
+  EXPECT_TRUE(tensor(kA100, 3, SearchPath::automatic, nullptr, &f16));
+  EXPECT_TRUE(f16);
   EXPECT_TRUE(tensor(kA100, 3, SearchPath::tensor_tf32));
+  EXPECT_TRUE(tensor(kA100, 5, SearchPath::automatic, nullptr, &f16));
+  EXPECT_FALSE(f16);
+  EXPECT_FALSE(tensor(kA100, 5, SearchPath::tensor_f16));
+  EXPECT_TRUE(tensor(kHopper, 5, SearchPath::automatic, nullptr, &f16));
+  EXPECT_TRUE(f16);
   for (int patch = 3; patch <= 7; patch += 2)
     std::printf("[ tile bytes ] %dx%d: FP16 %zu, TF32 %zu\n", patch, patch,
                 retarget_cuda::detail::tc_shared_bytes(patch, true),
