@@ -10,8 +10,8 @@ bool tensor_path_for(const DeviceLimits& device, int patch_size, SearchPath path
   // FP16 ranks at twice TF32's rate, but its tiles are larger: `automatic` takes TF32 where only
   // its tiles fit (the A100's 5x5).
   bool f16 = path != SearchPath::tensor_tf32;
-  if (path == SearchPath::automatic && tc_shared_bytes(patch_size, true) > device.smem_optin &&
-      patch_size <= kMaxTcPatch)
+  if (path == SearchPath::automatic && patch_size <= kMaxTcPatch &&
+      tc_shared_bytes(patch_size, true) > device.smem_optin)
     f16 = false;
   std::string why;
   if (path == SearchPath::exact_simt)

@@ -70,7 +70,7 @@ TEST(CudaSynthesis, RealPhoto) {
 // `auto` keeps a level on the device only where the tensor cores rank it: 9x9 patches exceed the
 // tiles on every device, so there the automatic choice runs the CPU reference (saying so once)
 // and gives its result, while an explicit `cuda` runs the exact kernel; 7x7 patches stay on the
-// device wherever it has a tensor-core path for them (not on Ampere and Ada consumer cards).
+// device wherever it has a tensor-core path for them (Hopper; not Ampere or Ada, CudaPathChoice.*).
 TEST(CudaSynthesis, AutomaticLeavesExactOnlyLevelsToTheCpu) {
   CUDA_BACKEND_OR_SKIP(probe, {});
   const retarget::SynthesisInput in = cuda_inputs::scaled_input(cuda_inputs::photo_like(120, 80, 9), 77);
