@@ -8,7 +8,9 @@
 #   /tmp/bundle/bin/bench_cuda_synthesis --photo500 /tmp/bundle/data/photo500.ppm --photo2048 …
 #   BACKENDS=cuda cuda/bench/pipeline_on_gpu.sh /tmp/bundle/bin/retarget OUT /tmp/bundle/photos/*
 #
-#   cuda/bench/bundle_for_gpu.sh [BUILD_DIR] [DEST]    (default build, .device/bundle)
+#   [NEW_BUILD=DIR] cuda/bench/bundle_for_gpu.sh [BUILD_DIR] [DEST]    (default build, .device/bundle)
+# NEW_BUILD adds a second build's three binaries as DEST/new/ (a branch to compare with BUILD_DIR's
+# in the same run: cuda/bench/compare_on_gpu.sh).
 # Photos: ../shared/data/photos/small and the originals of ../shared/data/get-originals.sh
 # (~/.cache/retarget-photos), resized to 2048 px with ImageMagick.
 set -euo pipefail
@@ -17,6 +19,10 @@ small=../shared/data/photos/small originals=${RETARGET_PHOTOS:-$HOME/.cache/reta
 bins=("$build/core/cli/retarget" "$build/tests/retarget_cuda_tests" "$build/cuda/bench_cuda_synthesis")
 rm -rf "$dest" && mkdir -p "$dest"/{bin,lib,data,photos}
 cp "${bins[@]}" "$dest/bin/"
+if [ -n "${NEW_BUILD:-}" ]; then
+  mkdir -p "$dest/new"
+  cp "$NEW_BUILD/core/cli/retarget" "$NEW_BUILD/tests/retarget_cuda_tests" "$NEW_BUILD/cuda/bench_cuda_synthesis" "$dest/new/"
+fi
 ldd "${bins[@]}" | awk '/=>/ {print $3}' | sort -u |
   grep -vE '/(libc|libm|libstdc\+\+|libgcc_s|ld-linux[^/]*|libcuda)\.so' | xargs -I{} cp -L {} "$dest/lib/"
 # Whatever photos are missing are left out (with a note), the rest is still packed.
