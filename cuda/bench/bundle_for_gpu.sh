@@ -19,11 +19,14 @@ small=../shared/data/photos/small originals=${RETARGET_PHOTOS:-$HOME/.cache/reta
 bins=("$build/core/cli/retarget" "$build/tests/retarget_cuda_tests" "$build/cuda/bench_cuda_synthesis")
 rm -rf "$dest" && mkdir -p "$dest"/{bin,lib,data,photos}
 cp "${bins[@]}" "$dest/bin/"
+linked=("${bins[@]}")
 if [ -n "${NEW_BUILD:-}" ]; then
   mkdir -p "$dest/new"
-  cp "$NEW_BUILD/core/cli/retarget" "$NEW_BUILD/tests/retarget_cuda_tests" "$NEW_BUILD/cuda/bench_cuda_synthesis" "$dest/new/"
+  new_bins=("$NEW_BUILD/core/cli/retarget" "$NEW_BUILD/tests/retarget_cuda_tests" "$NEW_BUILD/cuda/bench_cuda_synthesis")
+  cp "${new_bins[@]}" "$dest/new/"
+  linked+=("${new_bins[@]}")
 fi
-ldd "${bins[@]}" | awk '/=>/ {print $3}' | sort -u |
+ldd "${linked[@]}" | awk '/=>/ {print $3}' | sort -u |
   grep -vE '/(libc|libm|libstdc\+\+|libgcc_s|ld-linux[^/]*|libcuda)\.so' | xargs -I{} cp -L {} "$dest/lib/"
 # Whatever photos are missing are left out (with a note), the rest is still packed.
 for p in autumn_valley_lomiri grass_skimage meadow_mountains_lomiri stream_life_lomiri; do

@@ -184,7 +184,7 @@ class SafeCudaBackend final : public retarget::SynthesisBackend {
         say(stats_.fallback);
       }
     }
-    if (!on_cpu_ && !level_on_cpu_) {
+    if (on_device()) {
       gpu_.context().reset_stats();
       try {
         gpu_.begin_level(ex, job);
@@ -199,7 +199,7 @@ class SafeCudaBackend final : public retarget::SynthesisBackend {
 
   void nearest_neighbours(const retarget::SearchRequest& rq, std::span<retarget::Match> matches,
                           const retarget::JobControl& job) override {
-    if (!on_cpu_ && !level_on_cpu_) {
+    if (on_device()) {
       try {
         gpu_.nearest_neighbours(rq, matches, job);
         stats_.levels.back().counters = gpu_.context().stats();
@@ -212,7 +212,7 @@ class SafeCudaBackend final : public retarget::SynthesisBackend {
   }
 
   void vote(const retarget::VoteRequest& rq, const retarget::JobControl& job) override {
-    if (!on_cpu_ && !level_on_cpu_) {
+    if (on_device()) {
       try {
         gpu_.vote(rq, job);
         stats_.levels.back().counters = gpu_.context().stats();
@@ -259,6 +259,10 @@ class SafeCudaBackend final : public retarget::SynthesisBackend {
     stats_.fallback = msg;
     say(msg);
   }
+
+  // Whether the current level's work goes to the device (not after an out-of-memory fallback, and
+  // not where the device has no tensor-core path and `auto` chose).
+  bool on_device() const { return !on_cpu_ && !level_on_cpu_; }
 
   void say(const std::string& msg) const {
     if (options_.on_message)

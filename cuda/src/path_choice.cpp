@@ -23,9 +23,9 @@ bool tensor_path_for(const DeviceLimits& device, int patch_size, SearchPath path
     why = std::to_string(patch_size) + "x" + std::to_string(patch_size) +
           " patches exceed the tensor-core tiles' " + std::to_string(kMaxTcPatch) + "x" +
           std::to_string(kMaxTcPatch);
-  else if (tc_shared_bytes(patch_size, f16) > device.smem_optin)
-    why = "its tiles need " + kib(tc_shared_bytes(patch_size, f16)) +
-          " of shared memory per block, the device allows " + kib(device.smem_optin);
+  else if (const std::size_t need = tc_shared_bytes(patch_size, f16); need > device.smem_optin)
+    why = "its tiles need " + kib(need) + " of shared memory per block, the device allows " +
+          kib(device.smem_optin);
   if (why_not) *why_not = why;
   half = why.empty() && f16;
   return why.empty();
