@@ -2,7 +2,8 @@
 # On the GPU machine: a branch's binaries (new/) against main's (bin/) from one bundle
 # (NEW_BUILD=… cuda/bench/bundle_for_gpu.sh BUILD .device/bundle), most important first, so that a
 # run cut short still answers: main's auto-backend test, the branch's benchmark and CUDA tests,
-# main's benchmark, the branch's benchmark again, main's CUDA tests. Logs in $OUT.
+# main's benchmark, the branch's benchmark again, main's CUDA tests, then the branch's whole
+# pipeline on the bundle's photos (CUDA only). Logs in $OUT.
 #   cuda/bench/compare_on_gpu.sh [BUNDLE.tar.xz]    (default .device/bundle.tar.xz)
 set -u
 tar xJf "${1:-.device/bundle.tar.xz}" -C /tmp
@@ -27,3 +28,5 @@ tests new
 { bench bin; bench new; } >>"$out/bench.log" 2>&1
 grep -E "==|TFLOP|total" "$out/bench.log"
 tests bin
+BACKENDS=cuda timeout 120 bash "$(dirname "$0")/pipeline_on_gpu.sh" "$B/new/retarget" "$out/pipeline" "$B"/photos/* \
+  | tee "$out/pipeline.log"
