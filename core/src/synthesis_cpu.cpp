@@ -160,12 +160,19 @@ float CpuBackend::residual(const float* rows, std::size_t row_stride) const {
   for (int dy = 0, i = 0; dy < patch_; ++dy)
     for (int dx = 0; dx < patch_; ++dx)
       for (int k = 0; k < 3; ++k, ++i) centred[i] = rows[dy * row_stride + 4 * dx + k] - mean_d_[i];
-  double norm2 = 0;
-  for (int i = 0; i < d3; ++i) norm2 += centred[i] * centred[i];
+  // Four partial sums per dot product: one serial chain of d3 dependent additions was the
+  // exemplar set-up's bottleneck at 2048 px; the reordering is far inside res_eps.
+  auto dot = [&](const double* u) {
+    double s[4] = {0, 0, 0, 0};
+    int i = 0;
+    for (; i + 4 <= d3; i += 4)
+      for (int l = 0; l < 4; ++l) s[l] += u[i + l] * centred[i + l];
+    for (; i < d3; ++i) s[0] += u[i] * centred[i];
+    return (s[0] + s[1]) + (s[2] + s[3]);
+  };
+  double norm2 = dot(centred);
   for (int j = 0; j < dims_; ++j) {
-    const double* u = basis_d_.data() + static_cast<std::size_t>(j) * d3;
-    double p = 0;
-    for (int i = 0; i < d3; ++i) p += u[i] * centred[i];
+    const double p = dot(basis_d_.data() + static_cast<std::size_t>(j) * d3);
     norm2 -= p * p;
   }
   return static_cast<float>(std::sqrt(std::max(norm2, 0.0)));
