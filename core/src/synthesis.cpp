@@ -210,49 +210,62 @@ struct Coarse {
   int exemplar_width = 0, exemplar_height = 0, width = 0, height = 0;
 };
 
-// Matches for the sites of a finer level from the coarser level's: the coarse site nearest to
-// where a fine site's centre falls, shifted by that offset inside its patch, scaled to the finer
-// exemplar and clamped into the site's full window. Sites no coarse site reaches take the exemplar
-// patch at their BackwardMap coordinate.
+// The match of fine site i from the coarser level's: the coarse site nearest to where the fine
+// site's centre falls, shifted by that offset inside its patch, scaled to the finer exemplar and
+// clamped into the site's full window. Sites no coarse site reaches take the exemplar patch at
+// their BackwardMap coordinate.
+std::int32_t upsample_site(const Coarse& c, const Sites& fine, const Level& lv, int r, int spacing,
+                           std::size_t i) {
+  const PatchSite& f = fine.list[i];
+  const double pcx = (f.x + 0.5) * c.width / lv.w - 0.5, pcy = (f.y + 0.5) * c.height / lv.h - 0.5;
+  const int cx = std::clamp(static_cast<int>(std::lround(pcx)), 0, c.width - 1);
+  const int cy = std::clamp(static_cast<int>(std::lround(pcy)), 0, c.height - 1);
+  int best = -1, best_d = std::numeric_limits<int>::max();
+  // A cell's patch may sit up to r from the cell (whole_patches), hence the 2r reach.
+  const int gx0 = std::max(0, (cx - 2 * r + spacing - 1) / spacing);
+  const int gx1 = std::min(c.sites.grid_width - 1, (cx + 2 * r) / spacing);
+  const int gy0 = std::max(0, (cy - 2 * r + spacing - 1) / spacing);
+  const int gy1 = std::min(c.sites.grid_height - 1, (cy + 2 * r) / spacing);
+  for (int gy = gy0; gy <= gy1; ++gy)
+    for (int gx = gx0; gx <= gx1; ++gx) {
+      const std::int32_t si = c.sites.grid[static_cast<std::size_t>(gy) * c.sites.grid_width + gx];
+      if (si < 0) continue;
+      const PatchSite& s = c.sites.list[si];
+      const int d = (s.x - cx) * (s.x - cx) + (s.y - cy) * (s.y - cy);
+      if (d < best_d) best_d = d, best = si;
+    }
+  double fx, fy;
+  if (best >= 0) {
+    const PatchSite& s = c.sites.list[best];
+    const std::int32_t q = c.matches[best].index;
+    const double ecx = q % c.exemplar_width + (pcx - s.x), ecy = q / c.exemplar_width + (pcy - s.y);
+    fx = (ecx + 0.5) * lv.ew / c.exemplar_width - 0.5;
+    fy = (ecy + 0.5) * lv.eh / c.exemplar_height - 0.5;
+  } else {
+    fx = (f.cx - lv.origin_x) / lv.step_x;
+    fy = (f.cy - lv.origin_y) / lv.step_y;
+  }
+  const SearchWindow& full = fine.full[i];
+  const int qx = static_cast<int>(std::clamp<double>(std::round(fx), full.x0, full.x1));
+  const int qy = static_cast<int>(std::clamp<double>(std::round(fy), full.y0, full.y1));
+  return qy * lv.ew + qx;
+}
+
+// Matches for all the sites of a finer level. Each depends on its site alone, so bands of sites
+// run on OpenCV's thread pool (at 2048 px the serial loop took 53 ms, ~5% of a GPU synthesis).
 std::vector<std::int32_t> upsample(const Coarse& c, const Sites& fine, const Level& lv, int r, int spacing,
                                    const JobControl& job) {
   std::vector<std::int32_t> out(fine.list.size());
-  for (std::size_t i = 0; i < fine.list.size(); ++i) {
-    if ((i & 8191) == 0) job.check_cancel();
-    const PatchSite& f = fine.list[i];
-    const double pcx = (f.x + 0.5) * c.width / lv.w - 0.5, pcy = (f.y + 0.5) * c.height / lv.h - 0.5;
-    const int cx = std::clamp(static_cast<int>(std::lround(pcx)), 0, c.width - 1);
-    const int cy = std::clamp(static_cast<int>(std::lround(pcy)), 0, c.height - 1);
-    int best = -1, best_d = std::numeric_limits<int>::max();
-    // A cell's patch may sit up to r from the cell (whole_patches), hence the 2r reach.
-    const int gx0 = std::max(0, (cx - 2 * r + spacing - 1) / spacing);
-    const int gx1 = std::min(c.sites.grid_width - 1, (cx + 2 * r) / spacing);
-    const int gy0 = std::max(0, (cy - 2 * r + spacing - 1) / spacing);
-    const int gy1 = std::min(c.sites.grid_height - 1, (cy + 2 * r) / spacing);
-    for (int gy = gy0; gy <= gy1; ++gy)
-      for (int gx = gx0; gx <= gx1; ++gx) {
-        const std::int32_t si = c.sites.grid[static_cast<std::size_t>(gy) * c.sites.grid_width + gx];
-        if (si < 0) continue;
-        const PatchSite& s = c.sites.list[si];
-        const int d = (s.x - cx) * (s.x - cx) + (s.y - cy) * (s.y - cy);
-        if (d < best_d) best_d = d, best = si;
-      }
-    double fx, fy;
-    if (best >= 0) {
-      const PatchSite& s = c.sites.list[best];
-      const std::int32_t q = c.matches[best].index;
-      const double ecx = q % c.exemplar_width + (pcx - s.x), ecy = q / c.exemplar_width + (pcy - s.y);
-      fx = (ecx + 0.5) * lv.ew / c.exemplar_width - 0.5;
-      fy = (ecy + 0.5) * lv.eh / c.exemplar_height - 0.5;
-    } else {
-      fx = (f.cx - lv.origin_x) / lv.step_x;
-      fy = (f.cy - lv.origin_y) / lv.step_y;
+  constexpr int kBand = 4096;
+  const int bands = static_cast<int>((fine.list.size() + kBand - 1) / kBand);
+  cv::parallel_for_(cv::Range(0, bands), [&](const cv::Range& range) {
+    for (int b = range.start; b < range.end && !job.stop_requested(); ++b) {
+      const std::size_t end = std::min(fine.list.size(), static_cast<std::size_t>(b + 1) * kBand);
+      for (std::size_t i = static_cast<std::size_t>(b) * kBand; i < end; ++i)
+        out[i] = upsample_site(c, fine, lv, r, spacing, i);
     }
-    const SearchWindow& full = fine.full[i];
-    const int qx = static_cast<int>(std::clamp<double>(std::round(fx), full.x0, full.x1));
-    const int qy = static_cast<int>(std::clamp<double>(std::round(fy), full.y0, full.y1));
-    out[i] = qy * lv.ew + qx;
-  }
+  });
+  job.check_cancel();
   return out;
 }
 
