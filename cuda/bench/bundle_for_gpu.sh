@@ -16,13 +16,13 @@
 set -euo pipefail
 build=${1:-build} dest=${2:-.device/bundle}
 small=../shared/data/photos/small originals=${RETARGET_PHOTOS:-$HOME/.cache/retarget-photos}
-bins=("$build/core/cli/retarget" "$build/tests/retarget_cuda_tests" "$build/cuda/bench_cuda_synthesis")
+binaries() { echo "$1/core/cli/retarget" "$1/tests/retarget_cuda_tests" "$1/cuda/bench_cuda_synthesis"; }
+read -ra linked <<<"$(binaries "$build")"
 rm -rf "$dest" && mkdir -p "$dest"/{bin,lib,data,photos}
-cp "${bins[@]}" "$dest/bin/"
-linked=("${bins[@]}")
+cp "${linked[@]}" "$dest/bin/"
 if [ -n "${NEW_BUILD:-}" ]; then
+  read -ra new_bins <<<"$(binaries "$NEW_BUILD")"
   mkdir -p "$dest/new"
-  new_bins=("$NEW_BUILD/core/cli/retarget" "$NEW_BUILD/tests/retarget_cuda_tests" "$NEW_BUILD/cuda/bench_cuda_synthesis")
   cp "${new_bins[@]}" "$dest/new/"
   linked+=("${new_bins[@]}")
 fi

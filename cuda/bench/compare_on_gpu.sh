@@ -15,18 +15,19 @@ bench() {
   echo "== $1"
   timeout 70 "$B/$1/bench_cuda_synthesis" --photo500 "$B/data/photo500.ppm" --photo2048 "$B/data/photo2048.ppm" --runs 2
 }
+# tests DIR LOG [gtest options]: DIR's CUDA tests into $out/tests_LOG.log
 tests() {
-  timeout 90 "$B/$1/retarget_cuda_tests" "${@:2}" >"$out/tests_$1.log" 2>&1
-  echo "tests $1 rc=$?" | tee -a "$out/tests_$1.log"
-  grep -E "^\[ auto|FAILED|Failure|PASSED|SKIPPED \]" "$out/tests_$1.log" | head -20
+  local log=$out/tests_$2.log
+  timeout 90 "$B/$1/retarget_cuda_tests" "${@:3}" >"$log" 2>&1
+  echo "tests $1 rc=$?" | tee -a "$log"
+  grep -E "^\[ auto|FAILED|Failure|PASSED|SKIPPED \]" "$log" | head -20
 }
-tests bin --gtest_filter='CudaSynthesis.Automatic*:CudaFactory.*:CudaPathChoice.*'
-mv "$out/tests_bin.log" "$out/tests_auto.log"
+tests bin auto --gtest_filter='CudaSynthesis.Automatic*:CudaFactory.*:CudaPathChoice.*'
 bench new >"$out/bench.log" 2>&1
 grep -E "TFLOP|total" "$out/bench.log" | head -8
-tests new
+tests new new
 { bench bin; bench new; } >>"$out/bench.log" 2>&1
 grep -E "==|TFLOP|total" "$out/bench.log"
-tests bin
+tests bin bin
 BACKENDS=cuda timeout 120 bash "$(dirname "$0")/pipeline_on_gpu.sh" "$B/new/retarget" "$out/pipeline" "$B"/photos/* \
   | tee "$out/pipeline.log"
