@@ -132,6 +132,8 @@ void dump_analysis(const std::filesystem::path& dir, const Pipeline& p) {
   if (r.global_saliency)
     save_png(dir / "saliency.png", at_photo_size(*r.global_saliency, photo, Resample::linear));
   if (r.significance) save_png(dir / "significance.png", *r.significance);
+  if (r.objects) save_png(dir / "objects.png", *r.objects);
+  if (r.keep) save_png(dir / "keep.png", *r.keep);
 }
 
 void make_dir(const std::filesystem::path& dir) {
@@ -244,6 +246,8 @@ void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, co
       if (r.smoothed) save_png(dir / "smoothed.png", *r.smoothed);
       save_png(dir / "multiop.png", *r.initial);
       if (r.tmask_out) save_png(dir / "tmask_out.png", *r.tmask_out);
+      if (r.rigid) save_png(dir / "rigid.png", *r.rigid);
+      if (r.keep_out) save_png(dir / "keep_out.png", *r.keep_out);
       for (std::size_t i = 0; i < r.levels.size(); ++i)
         if (r.levels[i]) save_png(dir / ("level" + std::to_string(i + 1) + ".png"), *r.levels[i]);
       if (r.before_merge) save_png(dir / "before_merge.png", *r.before_merge);

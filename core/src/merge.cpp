@@ -57,6 +57,14 @@ MergeResult merge(const MergeInput& input, const MergeOptions& options, Synthesi
                                       "x" + std::to_string(input.result.height()));
   MergeResult out;
   out.band = boundary_band(input.result_mask, options.band_radius);
+  if (!input.keep.empty()) {
+    if (input.keep.width() != out.band.width() || input.keep.height() != out.band.height() ||
+        input.keep.channels() != 1 || input.keep.type() != SampleType::u8)
+      throw Error(ErrorKind::usage, "merge keep mask must be 1-channel u8 of the result's size");
+    for (int y = 0; y < out.band.height(); ++y)
+      for (int x = 0; x < out.band.width(); ++x)
+        if (input.keep.row<std::uint8_t>(y)[x]) out.band.row<std::uint8_t>(y)[x] = 0;
+  }
   SynthesisOptions so = options.synthesis;
   so.whole_image_threshold = 2.0f;  // the band is the point; never widen it to the whole image
   SynthesisInput in;
@@ -64,6 +72,8 @@ MergeResult merge(const MergeInput& input, const MergeOptions& options, Synthesi
   in.initial = input.result;
   in.initial_mask = out.band;
   in.backward_map = input.backward_map;
+  in.initial_keep = input.keep;
+  in.exemplar_keep = input.original_keep;
   // Same stop token; progress is reported as the "merge" stage.
   JobControl band_job{job.stop, {}};
   if (job.on_progress)

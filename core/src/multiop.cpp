@@ -76,9 +76,43 @@ double mass(const Image& sig) {
   return total;
 }
 
+// The columns [first, last + 1) holding any pixel of a kept region; an empty span when none.
+Span kept_extent(const Image& keep) {
+  Span extent{0, 0};
+  if (keep.empty()) return extent;
+  int lo = keep.width(), hi = -1;
+  for (int y = 0; y < keep.height(); ++y) {
+    const std::uint8_t* k = keep.row<std::uint8_t>(y);
+    for (int x = 0; x < keep.width(); ++x)
+      if (k[x]) lo = std::min(lo, x), hi = std::max(hi, x);
+  }
+  if (hi >= lo) extent = {lo, hi + 1};
+  return extent;
+}
+
+// Every column holding a pixel of a kept region, as sorted disjoint spans.
+std::vector<Span> kept_columns(const Image& keep) {
+  std::vector<bool> any(keep.width(), false);
+  for (int y = 0; y < keep.height(); ++y) {
+    const std::uint8_t* k = keep.row<std::uint8_t>(y);
+    for (int x = 0; x < keep.width(); ++x)
+      if (k[x]) any[x] = true;
+  }
+  std::vector<Span> spans;
+  for (int x = 0; x < keep.width(); ++x) {
+    if (!any[x]) continue;
+    if (!spans.empty() && spans.back().end == x)
+      spans.back().end = x + 1;
+    else
+      spans.push_back({x, x + 1});
+  }
+  return spans;
+}
+
 // Start of the window of `len` columns that keeps the most significance; among (nearly) equal
-// windows the one nearest the centre, so a uniform image is cropped symmetrically.
-int best_window(const Image& sig, int len, double& kept) {
+// windows the one nearest the centre, so a uniform image is cropped symmetrically. A window
+// holds the whole kept extent when it can (the crop amounts are limited so that it can).
+int best_window(const Image& sig, int len, double& kept, Span extent = {}) {
   const int w = sig.width();
   std::vector<double> prefix(w + 1, 0.0);
   std::vector<double> column(w, 0.0);
@@ -89,9 +123,12 @@ int best_window(const Image& sig, int len, double& kept) {
   for (int x = 0; x < w; ++x) prefix[x + 1] = prefix[x] + column[x];
   const double tolerance = 1e-9 * (prefix[w] + 1.0);
   const double centre = 0.5 * (w - len);
-  int best = 0;
+  int first = 0, last = w - len;
+  if (extent.end > extent.begin && extent.end - extent.begin <= len)
+    first = std::max(0, extent.end - len), last = std::min(last, extent.begin);
+  int best = first;
   double best_mass = -1.0;
-  for (int x0 = 0; x0 + len <= w; ++x0) {
+  for (int x0 = first; x0 <= last; ++x0) {
     const double m = prefix[x0 + len] - prefix[x0];
     if (m > best_mass + tolerance ||
         (m >= best_mass - tolerance && std::abs(x0 - centre) < std::abs(best - centre))) {
@@ -121,22 +158,28 @@ struct Work {
   Image rgb;     // the pixels (the seam finder's intensities), in the photo's type and channels
   Image sig;     // f32 significance
   Image labels;  // u8 nearest palette colour per pixel
+  Image keep;    // u8 rigid regions (see rigid_regions), or empty
 
   int width() const { return sig.width(); }
   Work transposed() const {
-    return {retarget::transposed(rgb), retarget::transposed(sig), retarget::transposed(labels)};
+    return {retarget::transposed(rgb), retarget::transposed(sig), retarget::transposed(labels),
+            maybe_transposed(keep)};
   }
   Work cropped(int x0, int len) const {
-    return {crop_columns(rgb, x0, len), crop_columns(sig, x0, len), crop_columns(labels, x0, len)};
+    return {crop_columns(rgb, x0, len), crop_columns(sig, x0, len), crop_columns(labels, x0, len),
+            keep.empty() ? Image() : crop_columns(keep, x0, len)};
   }
   Work removed(const std::vector<Seam>& seams) const {
-    return {remove_seams(rgb, seams), remove_seams(sig, seams), remove_seams(labels, seams)};
+    return {remove_seams(rgb, seams), remove_seams(sig, seams), remove_seams(labels, seams),
+            keep.empty() ? Image() : remove_seams(keep, seams)};
   }
   Work inserted(const std::vector<Seam>& source_seams) const {
     return {insert_seams(rgb, source_seams, Resample::linear),
             insert_seams(sig, source_seams, Resample::linear),
-            insert_seams(labels, source_seams, Resample::nearest)};
+            insert_seams(labels, source_seams, Resample::nearest),
+            keep.empty() ? Image() : insert_seams(keep, source_seams, Resample::nearest)};
   }
+  static Image maybe_transposed(const Image& m) { return m.empty() ? Image() : retarget::transposed(m); }
 };
 
 // The seams of one crop amount, found up to the largest count needed, with what each one costs.
@@ -224,10 +267,12 @@ struct AxisSearch {
   std::map<int, SeamRun> runs;  // by crop amount
 };
 
-// Amounts of a grid point for a change of `change` pixels (negative: shrink).
-void amounts(GridPoint g, int change, int steps, int& crop, int& seams) {
+// Amounts of a grid point for a change of `change` pixels (negative: shrink) of a width `w` whose
+// kept regions span `extent`: the crop never cuts into that extent (scaling takes the rest).
+void amounts(GridPoint g, int change, int steps, int w, Span extent, int& crop, int& seams) {
   const int d = std::abs(change);
   crop = change < 0 ? static_cast<int>(std::lround(static_cast<double>(g.crop) * d / steps)) : 0;
+  crop = std::min(crop, w - (extent.end - extent.begin));
   seams = std::min(static_cast<int>(std::lround(static_cast<double>(g.seams) * d / steps)), d - crop);
 }
 
@@ -240,13 +285,14 @@ AxisSearch search_axis(const Work& in, int target, const std::vector<GridPoint>&
   const int k = ctx.palette.size();
   const double total = mass(in.sig);
   const double norm = total > 0.0 ? 1.0 / total : 0.0;
+  const Span extent = kept_extent(in.keep);
 
   std::map<int, int> needed;  // crop amount -> most seams
   std::vector<Evaluated> evaluated;
   for (GridPoint g : points) {
     Evaluated e;
     e.point = g;
-    amounts(g, change, opt.search_steps, e.crop, e.seams);
+    amounts(g, change, opt.search_steps, w, extent, e.crop, e.seams);
     needed[e.crop] = std::max(needed[e.crop], e.seams);
     evaluated.push_back(e);
   }
@@ -257,7 +303,7 @@ AxisSearch search_axis(const Work& in, int target, const std::vector<GridPoint>&
   for (const auto& [crop, most] : needed) {
     job.check_cancel();
     double kept = total;
-    const int x0 = crop > 0 ? best_window(in.sig, w - crop, kept) : 0;
+    const int x0 = crop > 0 ? best_window(in.sig, w - crop, kept, extent) : 0;
     const Work window = in.cropped(x0, w - crop);
     const std::vector<double> window_colours = detail::colour_histogram(window.labels, k);
     const double g0 = from + span * group++;
@@ -377,7 +423,7 @@ Choice choose(const Work& source, int tw, int th, const Context& ctx, const std:
 
 // What the full-resolution plan carries: the image and significance after the ops so far.
 struct Full {
-  Image image, sig;
+  Image image, sig, keep;  // keep: the rigid regions, or empty
 };
 
 // Appends the ops of one axis (given as the width of the oriented `cur`) and updates `cur`.
@@ -385,22 +431,25 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOpti
                 std::vector<Op>& ops, const JobControl& job, double from, double to) {
   const int w = cur.sig.width(), change = target - w;
   int crop = 0, seams = 0;
-  amounts(g, change, opt.search_steps, crop, seams);
+  const Span extent = kept_extent(cur.keep);
+  amounts(g, change, opt.search_steps, w, extent, crop, seams);
   if (crop > 0) {
     double kept = 0.0;
-    const int x0 = best_window(cur.sig, w - crop, kept);
+    const int x0 = best_window(cur.sig, w - crop, kept, extent);
     if (axis == Axis::width)
       ops.push_back(CropOp{x0, 0, w - crop, cur.sig.height()});
     else
       ops.push_back(CropOp{0, x0, cur.sig.height(), w - crop});
     cur.image = crop_columns(cur.image, x0, w - crop);
     cur.sig = crop_columns(cur.sig, x0, w - crop);
+    if (!cur.keep.empty()) cur.keep = crop_columns(cur.keep, x0, w - crop);
   }
   if (seams == 0) return;
   if (change < 0) {
     SeamOp op{axis, false, find_seams(cur.image, cur.sig, seams, opt.seams, sub_job(job, from, to))};
     cur.image = remove_seams(cur.image, op.seams);
     cur.sig = remove_seams(cur.sig, op.seams);
+    if (!cur.keep.empty()) cur.keep = remove_seams(cur.keep, op.seams);
     ops.push_back(std::move(op));
     return;
   }
@@ -414,10 +463,51 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOpti
         seams_in_source(find_seams(cur.image, cur.sig, n, opt.seams, sub_job(job, f0, f1)), cur.sig.width())};
     cur.image = insert_seams(cur.image, op.seams, Resample::linear);
     cur.sig = insert_seams(cur.sig, op.seams, Resample::linear);
+    if (!cur.keep.empty()) cur.keep = insert_seams(cur.keep, op.seams, Resample::nearest);
     ops.push_back(std::move(op));
     left -= n;
   }
 }
+
+// Transposes the mask, or keeps it empty.
+Image transposed_mask(const Image& m) {
+  return m.empty() ? Image() : transposed(m);
+}
+
+}  // namespace
+
+Image rigid_regions(const Image& keep) {
+  if (keep.empty()) return {};
+  if (keep.channels() != 1 || keep.type() != SampleType::u8)
+    throw Error(ErrorKind::usage, "the kept regions must be a 1-channel 8-bit mask");
+  cv::Mat grown;
+  cv::dilate(detail::as_mat(keep) != 0, grown, cv::Mat::ones(3, 3, CV_8U));
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(grown, labels, stats, centroids, 8, CV_32S);
+  Image out(keep.width(), keep.height(), 1, SampleType::u8);
+  cv::Mat o = detail::as_mat(out);
+  for (int i = 1; i < n; ++i) {
+    const int x0 = stats.at<int>(i, cv::CC_STAT_LEFT), y0 = stats.at<int>(i, cv::CC_STAT_TOP);
+    const int bw = stats.at<int>(i, cv::CC_STAT_WIDTH), bh = stats.at<int>(i, cv::CC_STAT_HEIGHT);
+    std::vector<int> row_lo(bh, bw), row_hi(bh, -1), col_lo(bw, bh), col_hi(bw, -1);
+    for (int y = 0; y < bh; ++y) {
+      const int* l = labels.ptr<int>(y0 + y) + x0;
+      for (int x = 0; x < bw; ++x) {
+        if (l[x] != i) continue;
+        row_lo[y] = std::min(row_lo[y], x), row_hi[y] = std::max(row_hi[y], x);
+        col_lo[x] = std::min(col_lo[x], y), col_hi[x] = std::max(col_hi[x], y);
+      }
+    }
+    for (int y = 0; y < bh; ++y) {
+      std::uint8_t* r = o.ptr<std::uint8_t>(y0 + y) + x0;
+      for (int x = 0; x < bw; ++x)
+        if ((x >= row_lo[y] && x <= row_hi[y]) || (y >= col_lo[x] && y <= col_hi[x])) r[x] = 255;
+    }
+  }
+  return out;
+}
+
+namespace {
 
 void check_options(const MultiOpOptions& o) {
   const auto fail = [](const std::string& what) { throw Error(ErrorKind::usage, what); };
@@ -447,13 +537,21 @@ const char* to_string(Method method) {
 
 OpPlan plan_retarget(const Image& image, const Image& significance, int target_width, int target_height,
                      Method method, const MultiOpOptions& options, const JobControl& job) {
+  return plan_retarget(image, significance, Image(), target_width, target_height, method, options, job);
+}
+
+OpPlan plan_retarget(const Image& image, const Image& significance_in, const Image& keep, int target_width,
+                     int target_height, Method method, const MultiOpOptions& options, const JobControl& job) {
   if (image.empty()) throw Error(ErrorKind::usage, "plan_retarget: the image is empty");
   const int w = image.width(), h = image.height();
-  if (significance.width() != w || significance.height() != h || significance.channels() != 1 ||
-      significance.type() != SampleType::f32)
+  if (significance_in.width() != w || significance_in.height() != h || significance_in.channels() != 1 ||
+      significance_in.type() != SampleType::f32)
     throw Error(ErrorKind::usage,
                 "plan_retarget: the significance must be 1-channel f32 of the image's size " +
                     std::to_string(w) + "x" + std::to_string(h));
+  if (!keep.empty() && (keep.width() != w || keep.height() != h))
+    throw Error(ErrorKind::usage, "plan_retarget: the kept regions must be a mask of the image's size " +
+                                      std::to_string(w) + "x" + std::to_string(h));
   const auto check_target = [](int t, int s, const char* axis) {
     if (t < 1 || t > 4 * s)
       throw Error(ErrorKind::usage, std::string("target ") + axis + " " + std::to_string(t) +
@@ -469,6 +567,17 @@ OpPlan plan_retarget(const Image& image, const Image& significance, int target_w
   check_options(options);
   job.check_cancel();
   job.report({"plan", 0, 0, 0.0, 0.0});
+  // Kept regions are rigid: no seam may enter them (significance 1 is the seam finder's hard
+  // protection), no crop cuts them, and the final scale copies their columns and rows.
+  const Image rigid = rigid_regions(keep);
+  Image significance = significance_in;
+  if (!rigid.empty())
+    for (int y = 0; y < h; ++y) {
+      float* s = significance.row<float>(y);
+      const std::uint8_t* k = rigid.row<std::uint8_t>(y);
+      for (int x = 0; x < w; ++x)
+        if (k[x]) s[x] = 1.0f;
+    }
 
   OpPlan plan;
   plan.source_width = w;
@@ -489,6 +598,11 @@ OpPlan plan_retarget(const Image& image, const Image& significance, int target_w
   Work source;
   source.rgb = detail::to_image(small);
   source.sig = detail::to_image(small_sig);
+  if (!rigid.empty()) {
+    cv::Mat small_keep;
+    cv::resize(detail::as_mat(rigid), small_keep, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
+    source.keep = rigid_regions(detail::to_image(small_keep != 0));
+  }
   const Image lab = detail::to_lab(source.rgb);
   ctx.palette = detail::dominant_colours(lab, options.dominant_colours, job);
   source.labels = detail::palette_labels(lab, ctx.palette);
@@ -506,18 +620,35 @@ OpPlan plan_retarget(const Image& image, const Image& significance, int target_w
   job.report({"plan", 0, 0, plan.cost, 0.7});
 
   // The full-resolution plan. The search used the working copy only to pick the fractions.
-  Full cur{image, significance};
+  Full cur{image, significance, rigid};
   if (target_width != w)
     build_axis(cur, Axis::width, target_width, choice.width, options, plan.ops, job, 0.7, 0.85);
   int out_w = cur.sig.width(), out_h = cur.sig.height();
+  Image rigid_now = cur.keep;
   if (target_height != h) {
-    Full rotated{transposed(cur.image), transposed(cur.sig)};
+    Full rotated{transposed(cur.image), transposed(cur.sig), transposed_mask(cur.keep)};
     build_axis(rotated, Axis::height, target_height, choice.height, options, plan.ops, job, 0.85, 1.0);
     out_w = rotated.sig.height();
     out_h = rotated.sig.width();
+    rigid_now = transposed_mask(rotated.keep);
   }
-  if (out_w != target_width || out_h != target_height)
-    plan.ops.push_back(ScaleOp{target_width, target_height});
+  if (out_w != target_width || out_h != target_height) {
+    ScaleOp scale{target_width, target_height, {}, {}};
+    if (!rigid_now.empty()) {
+      if (out_w != target_width) scale.keep_columns = kept_columns(rigid_now);
+      if (out_h != target_height) scale.keep_rows = kept_columns(transposed(rigid_now));
+      const auto too_wide = [](const std::vector<Span>& spans, int length, int target) {
+        int n = 0;
+        for (const Span& s : spans) n += s.end - s.begin;
+        return n > target || (n == length && target != length);
+      };
+      if (too_wide(scale.keep_columns, out_w, target_width) ||
+          too_wide(scale.keep_rows, out_h, target_height))
+        throw Error(ErrorKind::usage, "the kept regions do not fit in " + std::to_string(target_width) + "x" +
+                                          std::to_string(target_height) + ": protect less of the photo");
+    }
+    plan.ops.push_back(std::move(scale));
+  }
   job.report({"plan", 0, 0, plan.cost, 1.0});
   return plan;
 }

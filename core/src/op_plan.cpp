@@ -77,6 +77,32 @@ std::string check_seams(const SeamOp& op, int& w, int length, const std::string&
   return {};
 }
 
+int kept_length(const std::vector<Span>& spans) {
+  int n = 0;
+  for (const Span& s : spans) n += s.end - s.begin;
+  return n;
+}
+
+// Kept spans of a scale along an axis of `length` pixels scaled to `target`: sorted, disjoint,
+// inside the axis, and leaving something to scale unless the length stays.
+std::string check_kept(const std::vector<Span>& spans, int length, int target, const std::string& what) {
+  int at = 0;
+  for (const Span& s : spans) {
+    if (s.begin < at || s.end <= s.begin || s.end > length)
+      return what + " [" + std::to_string(s.begin) + ", " + std::to_string(s.end) +
+             ") are not sorted, disjoint, non-empty spans inside 0.." + std::to_string(length);
+    at = s.end;
+  }
+  const int kept = kept_length(spans);
+  if (kept > target)
+    return what + " keep " + std::to_string(kept) + " pixels, more than the target's " +
+           std::to_string(target);
+  if (kept == length && target != length)
+    return what + " keep the whole axis of " + std::to_string(length) + " but the target is " +
+           std::to_string(target);
+  return {};
+}
+
 // Every reason a plan cannot be replayed, as one line; "" when it can.
 std::string plan_problem(const OpPlan& plan) {
   if (std::string p = check_size(plan.source_width, plan.source_height, "source"); !p.empty()) return p;
@@ -101,6 +127,10 @@ std::string plan_problem(const OpPlan& plan) {
     } else {
       const auto& scale = std::get<ScaleOp>(op);
       if (std::string p = check_size(scale.width, scale.height, where + " scale"); !p.empty()) return p;
+      if (std::string p = check_kept(scale.keep_columns, w, scale.width, where + " kept columns"); !p.empty())
+        return p;
+      if (std::string p = check_kept(scale.keep_rows, h, scale.height, where + " kept rows"); !p.empty())
+        return p;
       w = scale.width;
       h = scale.height;
     }
@@ -151,6 +181,58 @@ Image resized(const Image& src, int w, int h, Resample mode) {
   return out;
 }
 
+// Resizes the width of `src` to `target`, copying the kept columns and resampling each free run
+// between them to its share of the free width (shares rounded so that they add up exactly).
+Image resized_columns(const Image& src, int target, const std::vector<Span>& keep, Resample mode) {
+  const int w = src.width(), h = src.height();
+  if (keep.empty()) return resized(src, target, h, mode);
+  std::vector<Span> runs;  // alternating free and kept runs covering 0..w
+  std::vector<bool> kept;
+  int at = 0;
+  for (const Span& s : keep) {
+    if (s.begin > at) runs.push_back({at, s.begin}), kept.push_back(false);
+    runs.push_back(s), kept.push_back(true);
+    at = s.end;
+  }
+  if (at < w) runs.push_back({at, w}), kept.push_back(false);
+  const long long free_src = w - kept_length(keep), free_dst = target - kept_length(keep);
+  Image out(target, h, src.channels(), src.type());
+  cv::Mat dst = detail::as_mat(out);
+  const cv::Mat s = detail::as_mat(src);
+  long long free_before = 0;
+  int x_out = 0;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const int len = runs[i].end - runs[i].begin;
+    int out_len = len;
+    if (!kept[i]) {
+      const long long from = free_before * free_dst / free_src,
+                      to = (free_before + len) * free_dst / free_src;
+      out_len = static_cast<int>(to - from);
+      free_before += len;
+    }
+    if (out_len == 0) continue;
+    const cv::Mat in_run = s.colRange(runs[i].begin, runs[i].end);
+    cv::Mat out_run = dst.colRange(x_out, x_out + out_len);
+    if (out_len == len)
+      in_run.copyTo(out_run);
+    else
+      cv::resize(in_run, out_run, out_run.size(), 0, 0,
+                 mode == Resample::nearest ? cv::INTER_NEAREST_EXACT
+                 : out_len < len           ? cv::INTER_AREA
+                                           : cv::INTER_LINEAR);
+    x_out += out_len;
+  }
+  return out;
+}
+
+Image scaled(const Image& src, const ScaleOp& op, Resample mode) {
+  if (op.keep_columns.empty() && op.keep_rows.empty()) return resized(src, op.width, op.height, mode);
+  // One axis at a time: a pixel of a kept column and a kept row is copied by both passes.
+  const Image wide = resized_columns(src, op.width, op.keep_columns, mode);
+  if (op.height == src.height()) return wide;
+  return transposed(resized_columns(transposed(wide), op.height, op.keep_rows, mode));
+}
+
 Image apply_seams(const Image& src, const SeamOp& op, Resample mode) {
   if (op.seams.empty()) return src;
   if (op.axis == Axis::height) {
@@ -197,6 +279,20 @@ void read_size(const json& obj, const char* key, int& w, int& h) {
   h = int_member(s, "height", key);
 }
 
+// An optional list of [begin, end] pairs.
+void read_spans(const json& obj, const char* key, const std::string& where, std::vector<Span>& spans) {
+  const auto it = obj.find(key);
+  if (it == obj.end()) return;
+  const std::string name = where + "." + key;
+  if (!it->is_array()) bad(name + " is not an array");
+  for (std::size_t i = 0; i < it->size(); ++i) {
+    const json& pair = (*it)[i];
+    const std::string name_i = name + "[" + std::to_string(i) + "]";
+    if (!pair.is_array() || pair.size() != 2) bad(name_i + " is not a [begin, end] pair");
+    spans.push_back({as_int(pair[0], name_i + " begin"), as_int(pair[1], name_i + " end")});
+  }
+}
+
 Op read_op(const json& j, const std::string& where) {
   const json& kind = member(j, "op", where);
   if (!kind.is_string()) bad(where + ".op is not a string");
@@ -204,7 +300,12 @@ Op read_op(const json& j, const std::string& where) {
   if (name == "crop")
     return CropOp{int_member(j, "x", where), int_member(j, "y", where), int_member(j, "width", where),
                   int_member(j, "height", where)};
-  if (name == "scale") return ScaleOp{int_member(j, "width", where), int_member(j, "height", where)};
+  if (name == "scale") {
+    ScaleOp op{int_member(j, "width", where), int_member(j, "height", where), {}, {}};
+    read_spans(j, "keep_columns", where, op.keep_columns);
+    read_spans(j, "keep_rows", where, op.keep_rows);
+    return op;
+  }
   if (name != "seams") bad(where + ".op \"" + name + "\" is not crop, seams or scale");
   SeamOp op;
   const json& axis = member(j, "axis", where);
@@ -248,7 +349,7 @@ Image apply_plan(const OpPlan& plan, const Image& image, Resample mode) {
     else if (const auto* s = std::get_if<SeamOp>(&op))
       current = apply_seams(current, *s, mode);
     else
-      current = resized(current, std::get<ScaleOp>(op).width, std::get<ScaleOp>(op).height, mode);
+      current = scaled(current, std::get<ScaleOp>(op), mode);
   }
   return current;
 }
@@ -279,7 +380,15 @@ std::string plan_to_json(const OpPlan& plan) {
                      {"seams", s->seams}});
     } else {
       const auto& sc = std::get<ScaleOp>(op);
-      ops.push_back({{"op", "scale"}, {"width", sc.width}, {"height", sc.height}});
+      json scale = {{"op", "scale"}, {"width", sc.width}, {"height", sc.height}};
+      const auto spans = [](const std::vector<Span>& v) {
+        json a = json::array();
+        for (const Span& s : v) a.push_back({s.begin, s.end});
+        return a;
+      };
+      if (!sc.keep_columns.empty()) scale["keep_columns"] = spans(sc.keep_columns);
+      if (!sc.keep_rows.empty()) scale["keep_rows"] = spans(sc.keep_rows);
+      ops.push_back(std::move(scale));
     }
   }
   const json j = {{"version", 1},

@@ -82,6 +82,83 @@ Image resized(const Image& src, int w, int h, int interpolation) {
   return detail::to_image(out);
 }
 
+// The bounding box [x0, x1) x [y0, y1) of a connected part of a mask.
+struct Piece {
+  int x0, x1, y0, y1;
+};
+
+// Length covered by the union of spans.
+int covered(std::vector<std::pair<int, int>> spans) {
+  std::sort(spans.begin(), spans.end());
+  int total = 0, end = -1;
+  for (auto [a, b] : spans) {
+    if (b <= end) continue;
+    total += b - std::max(a, end);
+    end = b;
+  }
+  return total;
+}
+
+// Whether rigid pieces fit a target: the columns (rows) they occupy must not exceed the target
+// width (height); for a crop, their whole extent must.
+bool pieces_fit(const std::vector<Piece>& pieces, Method m, int w, int h, int tw, int th) {
+  if (pieces.empty()) return true;
+  std::vector<std::pair<int, int>> cols, rows;
+  int x0 = w, x1 = 0, y0 = h, y1 = 0;
+  for (const Piece& p : pieces) {
+    cols.push_back({p.x0, p.x1});
+    rows.push_back({p.y0, p.y1});
+    x0 = std::min(x0, p.x0), x1 = std::max(x1, p.x1), y0 = std::min(y0, p.y0), y1 = std::max(y1, p.y1);
+  }
+  if (m == Method::crop) return x1 - x0 <= tw && y1 - y0 <= th;
+  const auto fits = [](int used, int length, int target) {
+    return target >= length || (used <= target && used < length);
+  };
+  return fits(covered(cols), w, tw) && fits(covered(rows), h, th);
+}
+
+// The connected parts of a 0/255 mask as pieces, grown by the pixel that rigid_regions adds.
+std::vector<Piece> pieces_of(const cv::Mat& mask) {
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+  std::vector<Piece> pieces;
+  for (int i = 1; i < n; ++i) {
+    const int x = stats.at<int>(i, cv::CC_STAT_LEFT), y = stats.at<int>(i, cv::CC_STAT_TOP);
+    pieces.push_back({std::max(0, x - 1), std::min(mask.cols, x + stats.at<int>(i, cv::CC_STAT_WIDTH) + 1),
+                      std::max(0, y - 1), std::min(mask.rows, y + stats.at<int>(i, cv::CC_STAT_HEIGHT) + 1)});
+  }
+  return pieces;
+}
+
+// What the plan keeps rigid: every protected pixel (significance exactly 1), which must fit, and
+// as many of the objects as fit with them, the most salient first.
+Image rigid_pieces(const Image& significance, const Image& object_labels, const std::vector<float>& strength,
+                   Method m, int tw, int th) {
+  const int w = significance.width(), h = significance.height();
+  Image rigid(w, h, 1, SampleType::u8);
+  cv::Mat r = detail::as_mat(rigid);
+  r.setTo(255, detail::as_mat(significance) >= 1.0f);
+  std::vector<Piece> pieces = pieces_of(r);
+  if (!pieces_fit(pieces, m, w, h, tw, th))
+    throw Error(ErrorKind::usage, "the protected pixels do not fit in " + std::to_string(tw) + "x" +
+                                      std::to_string(th) +
+                                      " without being cut or squeezed: protect less of the photo");
+  if (object_labels.empty() || strength.empty() || m == Method::scale) return rigid;
+  std::vector<int> order(strength.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return strength[a] > strength[b]; });
+  const cv::Mat labels = detail::as_mat(object_labels);
+  for (int i : order) {
+    const cv::Mat object = labels == i + 1;
+    std::vector<Piece> with = pieces;
+    for (const Piece& p : pieces_of(object)) with.push_back(p);
+    if (!pieces_fit(with, m, w, h, tw, th)) continue;
+    pieces = std::move(with);
+    r.setTo(255, object);
+  }
+  return rigid;
+}
+
 std::shared_ptr<const Image> share(Image img) {
   return std::make_shared<const Image>(std::move(img));
 }
@@ -188,8 +265,11 @@ void Pipeline::set_target(int width, int height) {
 
 void Pipeline::set_method(ResizeMethod method) {
   if (method == method_) return;
+  // Scaling runs no analysis (its significance holds the protected pixels only): switching to or
+  // from it changes what the significance stage computes.
+  const bool analysis_changes = (method == ResizeMethod::scale) != (method_ == ResizeMethod::scale);
   method_ = method;
-  invalidate_from(Stage::plan);
+  invalidate_from(analysis_changes ? Stage::significance : Stage::plan);
 }
 
 void Pipeline::set_backend(BackendChoice backend) {
@@ -269,7 +349,7 @@ bool Pipeline::needs(Stage s) const {
       // The T-mask feeds the saliency and the synthesis; scaling needs neither.
       return method_ != ResizeMethod::scale &&
              (edits_.significance.empty() || method_ == ResizeMethod::synthesis);
-    case Stage::significance: return method_ != ResizeMethod::scale;
+    case Stage::significance: return true;  // for scaling, just the protected pixels
     case Stage::smoothing: return method_ == ResizeMethod::multiop || method_ == ResizeMethod::synthesis;
     case Stage::plan:
     case Stage::replay: return true;
@@ -350,14 +430,23 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       paint_where(tmask, edits_.tmask_add, 255);
       paint_where(tmask, edits_.tmask_remove, 0);
       apply_strokes(edits_.strokes, 1.0f, &tmask, nullptr);
-      results_.tmask = share(std::move(tmask));
+      tmask_edited_ = std::move(tmask);
+      results_.tmask = share(tmask_edited_);  // until the significance stage takes the objects out
       break;
     }
     case Stage::significance: {
       check_mask(edits_.protect, photo_, "the protect mask");
       check_mask(edits_.discard, photo_, "the discard mask");
       Image significance;
-      if (!edits_.significance.empty()) {
+      Image objects(px.width(), px.height(), 1, SampleType::u8);
+      object_strength_.clear();
+      object_labels_ = Image();
+      if (method_ == ResizeMethod::scale && edits_.significance.empty()) {
+        significance = Image(px.width(), px.height(), 1, SampleType::f32);  // only the edits count
+        results_.texture_saliency.reset();
+        results_.global_saliency.reset();
+        results_.global_method.clear();
+      } else if (!edits_.significance.empty()) {
         if (edits_.significance.width() != px.width() || edits_.significance.height() != px.height())
           throw Error(ErrorKind::bad_input, "the significance map's size differs from the photo's");
         significance = convert(edits_.significance, SampleType::f32);
@@ -368,7 +457,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
         // Saliency at the analysis resolution, then bilinear up to the photo.
         const int aw = texture_.tmask_raw.width(), ah = texture_.tmask_raw.height();
         const Image small_photo = resized(photo_f32_, aw, ah, cv::INTER_AREA);
-        Image small_tmask = resized(*results_.tmask, aw, ah, cv::INTER_AREA);
+        Image small_tmask = resized(tmask_edited_, aw, ah, cv::INTER_AREA);
         for (int y = 0; y < ah; ++y)
           for (int x = 0; x < aw; ++x) {
             auto& v = small_tmask.row<std::uint8_t>(y)[x];
@@ -385,12 +474,47 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
             float& v = significance.row<float>(y)[x];
             v = std::clamp(v, 1.0f / 255.0f, 254.0f / 255.0f);
           }
+        if (options_.keep_objects) {
+          Image labels;
+          salient_objects(sal.global, small_photo, small_tmask, options_.objects, &object_strength_, &labels);
+          object_labels_ = resized(labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
+        }
       }
       // Protect wins over discard where both masks are set, as in corrections.hpp: a removed
       // region cannot be brought back later, a kept one can still be edited.
       paint_where(significance, edits_.discard, 0.0f);
       paint_where(significance, edits_.protect, 1.0f);
       apply_strokes(edits_.strokes, 1.0f, nullptr, &significance);
+      // Protected: significance exactly 1 (a protect mask or a brush's hard core; the computed map
+      // stays below). The user's word wins over the detector: an object painted as texture, given
+      // as texture or discarded is no object.
+      Image t_by_user =
+          edits_.tmask.empty() ? Image(px.width(), px.height(), 1, SampleType::u8) : edits_.tmask;
+      paint_where(t_by_user, edits_.tmask_add, 255);
+      std::vector<Stroke> t_adds;
+      for (const Stroke& st : edits_.strokes)
+        if (st.tool == StrokeTool::tmask_add) t_adds.push_back(st);
+      apply_strokes(t_adds, 1.0f, &t_by_user, nullptr);
+      Image keep(px.width(), px.height(), 1, SampleType::u8);
+      for (int y = 0; y < px.height(); ++y) {
+        const float* sg = significance.row<float>(y);
+        const std::uint8_t* t = t_by_user.row<std::uint8_t>(y);
+        std::uint8_t* o = objects.row<std::uint8_t>(y);
+        std::uint16_t* l = object_labels_.empty() ? nullptr : object_labels_.row<std::uint16_t>(y);
+        std::uint8_t* k = keep.row<std::uint8_t>(y);
+        for (int x = 0; x < px.width(); ++x) {
+          if (l && l[x] && (t[x] || sg[x] <= 0.0f)) l[x] = 0;
+          o[x] = l && l[x] ? 255 : 0;
+          k[x] = o[x] || sg[x] >= 1.0f ? 255 : 0;
+        }
+      }
+      if (!tmask_edited_.empty() && needs(Stage::tmask)) {
+        Image tmask = tmask_edited_;
+        paint_where(tmask, keep, 0);
+        results_.tmask = share(std::move(tmask));
+      }
+      results_.objects = share(std::move(objects));
+      results_.keep = share(std::move(keep));
       results_.significance = share(std::move(significance));
       break;
     }
@@ -405,8 +529,11 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
         flat = Image(px.width(), px.height(), 1, SampleType::f32);
       }
       const Image& significance = results_.significance ? *results_.significance : flat;
-      results_.plan = std::make_shared<const OpPlan>(
-          plan_retarget(guide, significance, target_width(), target_height(), m, options_.multiop, job));
+      Image rigid =
+          rigid_pieces(significance, object_labels_, object_strength_, m, target_width(), target_height());
+      results_.plan = std::make_shared<const OpPlan>(plan_retarget(
+          guide, significance, rigid, target_width(), target_height(), m, options_.multiop, job));
+      results_.rigid = share(std::move(rigid));
       break;
     }
     case Stage::replay: {
@@ -416,6 +543,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
         results_.tmask_out = share(apply_plan(*results_.plan, *results_.tmask, Resample::nearest));
       else
         results_.tmask_out.reset();
+      results_.keep_out = share(apply_plan(*results_.plan, *results_.keep, Resample::nearest));
       if (!needs(Stage::synthesis)) {
         results_.result = results_.initial;
         results_.before_merge.reset();
@@ -427,8 +555,10 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
     case Stage::synthesis: {
       SynthesisBackend& backend = backend_instance();
       results_.note = backend_note_;
-      SynthesisInput in{photo_f32_, *results_.tmask, convert(*results_.initial, SampleType::f32),
-                        *results_.tmask_out, *results_.backward_map};
+      SynthesisInput in{
+          photo_f32_,          *results_.tmask,        convert(*results_.initial, SampleType::f32),
+          *results_.tmask_out, *results_.backward_map, *results_.keep,
+          *results_.keep_out};
       std::vector<std::shared_ptr<const Image>> last_of_level;
       PreviewSink sink = [&](const Preview& p) {
         if (static_cast<int>(last_of_level.size()) <= p.level) last_of_level.resize(p.level + 1);
@@ -451,7 +581,8 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
         results_.result = share(to_photo_layout(*results_.before_merge, *results_.initial));
         break;
       }
-      MergeInput in{photo_f32_, *results_.before_merge, *results_.tmask_out, *results_.backward_map};
+      MergeInput in{photo_f32_,         *results_.before_merge, *results_.tmask_out, *results_.backward_map,
+                    *results_.keep_out, *results_.keep};
       MergeResult r = merge(in, options_.merge, backend_instance(), job, {});
       results_.result = share(to_photo_layout(r.output, *results_.initial));
       break;

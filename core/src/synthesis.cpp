@@ -89,6 +89,20 @@ Image binary_mask(const Image& mask, int w, int h, const char* what) {
   return m;
 }
 
+// `mask` (empty = all set) minus `keep` (empty = none), as a 0/255 mask of w x h; empty when
+// nothing is taken away from an empty mask.
+Image without(const Image& mask, const Image& keep, int w, int h) {
+  if (keep.empty()) return mask;
+  Image out(w, h, 1, SampleType::u8);
+  for (int y = 0; y < h; ++y) {
+    const std::uint8_t* k = keep.row<std::uint8_t>(y);
+    const std::uint8_t* m = mask.empty() ? nullptr : mask.row<std::uint8_t>(y);
+    std::uint8_t* d = out.row<std::uint8_t>(y);
+    for (int x = 0; x < w; ++x) d[x] = (!m || m[x]) && !k[x] ? 255 : 0;
+  }
+  return out;
+}
+
 Image resized(const Image& src, int w, int h, int interpolation) {
   Image dst(w, h, src.channels(), src.type());
   cv::Mat d = detail::as_mat(dst);
@@ -399,6 +413,8 @@ SynthesisResult synthesize(const SynthesisInput& input, const SynthesisOptions& 
   }
   Image ex_mask = binary_mask(input.exemplar_mask, ew, eh, "synthesis exemplar mask");
   Image out_mask = binary_mask(input.initial_mask, w, h, "synthesis initial mask");
+  const Image ex_keep = binary_mask(input.exemplar_keep, ew, eh, "synthesis exemplar keep mask");
+  const Image out_keep = binary_mask(input.initial_keep, w, h, "synthesis initial keep mask");
   job.check_cancel();
 
   SynthesisResult result;
@@ -414,6 +430,16 @@ SynthesisResult synthesize(const SynthesisInput& input, const SynthesisOptions& 
   if (result.whole_image) {
     ex_mask = Image();
     out_mask = Image();
+  }
+  // The whole-image rule synthesizes everything but the kept objects: they stay where the plan
+  // put them, as boundary conditions, and no patch of theirs is copied elsewhere.
+  ex_mask = without(ex_mask, ex_keep, ew, eh);
+  out_mask = without(out_mask, out_keep, w, h);
+  if (!ex_keep.empty()) {
+    std::size_t t = 0;
+    for (int y = 0; y < eh; ++y)
+      for (int x = 0; x < ew; ++x) t += ex_mask.row<std::uint8_t>(y)[x] != 0;
+    if (t == 0) usage("synthesis exemplar has no pixels to copy outside the kept objects");
   }
   if (!out_mask.empty()) {
     bool any = false;

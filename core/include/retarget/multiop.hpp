@@ -51,6 +51,24 @@ struct MultiOpOptions {
 OpPlan plan_retarget(const Image& image, const Image& significance, int target_width, int target_height,
                      Method method, const MultiOpOptions& options = {}, const JobControl& job = {});
 
+// The same, keeping the regions of `keep` (1-channel u8 of the image's size, non-zero = keep;
+// may be empty) whole: each connected region moves as one rigid piece, pixel for pixel. No seam
+// enters a region (see rigid_regions), the crop window holds all of them whenever the kept span
+// fits in it (otherwise the crop is reduced and scaling takes the rest), and the final scale
+// copies every column and row that holds a kept pixel unscaled (ScaleOp's kept spans). A seam
+// crosses a region only where no seam can avoid it (the region spans the image). Throws
+// Error(usage), besides the reasons above, when the kept columns or rows alone exceed the target.
+OpPlan plan_retarget(const Image& image, const Image& significance, const Image& keep, int target_width,
+                     int target_height, Method method, const MultiOpOptions& options = {},
+                     const JobControl& job = {});
+
+// What a seam may not take so that every connected region of `keep` (non-zero pixels) moves as
+// one piece: the region grown by a pixel (which closes the diagonal gaps a seam could slip
+// through), filled between its first and last pixel in every row and in every column. A seam
+// that never enters it passes each region on the same side in all of the region's rows.
+// Returns a 0/255 u8 mask of keep's size (empty for an empty keep).
+Image rigid_regions(const Image& keep);
+
 const char* to_string(Method method);
 
 }  // namespace retarget

@@ -31,10 +31,20 @@ struct SeamOp {
   std::vector<Seam> seams;
 };
 
+// Columns or rows [begin, end) of the image an op applies to.
+struct Span {
+  int begin = 0, end = 0;
+  bool operator==(const Span&) const = default;
+};
+
 // Resample the current image to width x height (area averaging when shrinking, bilinear when
-// enlarging; nearest for masks).
+// enlarging; nearest for masks). The kept columns and rows (sorted, disjoint, in the coordinates
+// of the image before the op) are copied unscaled: the rest of each axis is resampled to make up
+// the difference, so a protected object inside them is translated, never squeezed. Without kept
+// spans on an axis, all of it scales.
 struct ScaleOp {
   int width = 0, height = 0;
+  std::vector<Span> keep_columns{}, keep_rows{};
 };
 
 using Op = std::variant<CropOp, SeamOp, ScaleOp>;

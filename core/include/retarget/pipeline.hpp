@@ -11,7 +11,9 @@
 // Dependencies (a change invalidates its stage and everything below it):
 //   texture      <- the photo, texture options
 //   tmask        <- texture, T strokes / T masks
-//   significance <- tmask, saliency options, protect/discard strokes / masks, --significance map
+//   significance <- tmask, saliency options, protect/discard strokes / masks, --significance map;
+//                   also finds the salient objects and takes them and the protected pixels
+//                   out of the T-mask (results.tmask is the mask after that)
 //   smoothing    <- the photo, smoothing options           (only for multiop and synthesis)
 //   plan         <- significance, smoothing, target size, method, multiop options
 //   replay       <- plan                                   (initial result, T-mask', BackwardMap)
@@ -38,6 +40,7 @@
 #include "retarget/io.hpp"
 #include "retarget/merge.hpp"
 #include "retarget/multiop.hpp"
+#include "retarget/objects.hpp"
 #include "retarget/op_plan.hpp"
 #include "retarget/progress.hpp"
 #include "retarget/saliency.hpp"
@@ -66,6 +69,8 @@ const char* to_string(Stage s);
 struct PipelineOptions {
   TextureOptions texture;
   SaliencyOptions saliency;
+  ObjectOptions objects;
+  bool keep_objects = true;  // false: no object detection (only protected pixels are kept whole)
   // The smoothed photo only guides the plan, whose search runs on a 256-px copy anyway: above
   // 1024 px a reduced copy is smoothed (1.2 s -> 0.3 s at 2048 px on 2 cores).
   SmoothingOptions smoothing{.max_side = 1024};
@@ -97,9 +102,15 @@ struct PipelineResults {
   ImagePtr reliability, tmask_raw, superpixel_labels, texture_saliency, global_saliency;
   // photo resolution
   ImagePtr tmask, significance, smoothed;
+  // Salient objects found (0/255): never T; the plan keeps them whole when they fit the target.
+  ImagePtr objects;
+  // Never synthesized (0/255): the protected pixels (significance exactly 1) and the objects.
+  ImagePtr keep;
+  // What the plan moved as rigid pieces (0/255): the protected pixels and the objects that fit.
+  ImagePtr rigid;
   // target resolution
   std::shared_ptr<const OpPlan> plan;
-  ImagePtr initial, tmask_out, backward_map, before_merge, result;
+  ImagePtr initial, tmask_out, keep_out, backward_map, before_merge, result;
   std::vector<ImagePtr> levels;  // the last iteration of each synthesis level, coarsest first
   std::shared_ptr<const SynthesisResult> synthesis;  // levels' reports (output moved out)
   std::string global_method;                         // "manifold_ranking" or "hierarchical"
@@ -173,7 +184,10 @@ class Pipeline {
   SynthesisBackend& backend_instance();
   std::array<StageStats, kStageCount> stats_{};
   PipelineResults results_;
-  TextureMaps texture_;  // kept whole for dumps
+  TextureMaps texture_;                 // kept whole for dumps
+  Image tmask_edited_;                  // the tmask stage's result: detection and the user's T corrections
+  std::vector<float> object_strength_;  // mean saliency of each object, by label
+  Image object_labels_;                 // u16 photo-sized labels of results_.objects
 };
 
 // ---- Running on a worker thread -------------------------------------------------------------

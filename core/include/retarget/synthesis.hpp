@@ -43,6 +43,10 @@ struct SynthesisInput {
   Image initial_mask;   // T-mask' of the initial result (same size as `initial`)
   Image backward_map;   // 2-channel f32, size of `initial`: per output pixel the source (x, y) in
                         // exemplar pixels (see op_plan.hpp)
+  // Kept objects (protected or detected; may be empty): never synthesized and never copied, even
+  // under the whole-image rule, which then synthesizes everything else. Masks like the ones above.
+  Image exemplar_keep{};  // exemplar size
+  Image initial_keep{};   // size of `initial`
 };
 
 // All parameters; the defaults are the paper's where it gives them. Per-level vectors are indexed
@@ -87,7 +91,7 @@ struct SynthesisOptions {
   // M-step of a level (the first M-step of every level searches everything; 1 = always full).
   std::vector<float> window_fraction = {1.0f, 0.4f, 0.2f};
   // When the exemplar's T-region covers more than this fraction of the photo, the whole image is
-  // synthesized (both masks taken as all-T). A value above 1 never does.
+  // synthesized (both masks taken as all-T but the kept objects). A value above 1 never does.
   float whole_image_threshold = 0.7f;
 
   // Large photos. The paper works at about 500 px; the exhaustive first M-steps cost sites x

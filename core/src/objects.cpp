@@ -1,0 +1,139 @@
+// Salient objects from the global saliency: adaptive threshold, blobs joined and filled, then
+// kept when they are compact, stand out from their surroundings and do not span the photo.
+#include "retarget/objects.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <string>
+
+#include "cv_bridge.hpp"
+#include "dominant_colours.hpp"
+#include "retarget/error.hpp"
+
+namespace retarget {
+namespace {
+
+cv::Mat disc(int radius) {
+  return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
+}
+
+// Sets the holes of a binary mask (background not connected to the border).
+void fill_holes(cv::Mat& mask) {
+  cv::Mat padded;
+  cv::copyMakeBorder(mask, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
+  cv::floodFill(padded, cv::Point(0, 0), 128);
+  const cv::Mat inner = padded(cv::Rect(1, 1, mask.cols, mask.rows));
+  mask.setTo(255, inner == 0);
+}
+
+void check(const Image& saliency, const Image& photo, const Image& tmask, const ObjectOptions& o) {
+  if (saliency.empty() || saliency.channels() != 1 || saliency.type() != SampleType::f32)
+    throw Error(ErrorKind::usage, "salient_objects needs a non-empty 1-channel f32 saliency map");
+  if (photo.width() != saliency.width() || photo.height() != saliency.height())
+    throw Error(ErrorKind::usage, "salient_objects: the photo's size differs from the saliency map's");
+  if (!tmask.empty() && (tmask.width() != saliency.width() || tmask.height() != saliency.height() ||
+                         tmask.channels() != 1 || tmask.type() != SampleType::u8))
+    throw Error(ErrorKind::usage, "salient_objects: the T-mask must be 1-channel u8 of the map's size");
+  const auto in = [](float v, float lo, float hi) { return std::isfinite(v) && v >= lo && v <= hi; };
+  if (!in(o.threshold_factor, 0.0f, 100.0f) || !in(o.min_threshold, 0.0f, 1.0f) ||
+      !in(o.join_radius, 0.0f, 0.25f) || !in(o.min_area, 0.0f, 1.0f) || !in(o.max_area, o.min_area, 1.0f) ||
+      !in(o.min_contrast, 0.0f, 100.0f) || !in(o.min_saliency, 0.0f, 1.0f) || !in(o.margin, 0.0f, 0.25f) ||
+      !in(o.min_texture_colour_contrast, 0.0f, 300.0f) || !in(o.max_texture_share, 0.0f, 1.0f))
+    throw Error(ErrorKind::usage, "salient_objects: an option is out of range");
+}
+
+// A blob that is mostly T-region is that texture (or more of it), not an object in it, unless its
+// colour stands out from its ring and it is only part of the texture region it overlaps.
+bool is_texture(const cv::Mat& blob, const cv::Mat& ring, const cv::Rect& around, const cv::Mat& tmask,
+                const cv::Mat& t_labels, const cv::Mat& t_stats, const cv::Mat& lab, const ObjectOptions& o) {
+  const cv::Mat t_in_blob = tmask(around) & blob;
+  const int area = cv::countNonZero(blob), textured = cv::countNonZero(t_in_blob);
+  if (2 * textured <= area) return false;
+  const cv::Scalar a = cv::mean(lab(around), blob), b = cv::mean(lab(around), ring);
+  const double colour = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                                  (a[2] - b[2]) * (a[2] - b[2]));
+  if (colour < o.min_texture_colour_contrast) return true;
+  // The T-components the blob overlaps, by their whole area.
+  std::vector<int> seen;
+  long long region = 0;
+  for (int y = 0; y < t_in_blob.rows; ++y) {
+    const std::uint8_t* m = t_in_blob.ptr<std::uint8_t>(y);
+    const int* l = t_labels.ptr<int>(around.y + y) + around.x;
+    for (int x = 0; x < t_in_blob.cols; ++x)
+      if (m[x] && std::find(seen.begin(), seen.end(), l[x]) == seen.end()) {
+        seen.push_back(l[x]);
+        region += t_stats.at<int>(l[x], cv::CC_STAT_AREA);
+      }
+  }
+  return textured > o.max_texture_share * static_cast<double>(region);
+}
+
+}  // namespace
+
+Image salient_objects(const Image& global_saliency, const Image& photo, const Image& tmask_in,
+                      const ObjectOptions& o, std::vector<float>* strength, Image* labels_out) {
+  check(global_saliency, photo, tmask_in, o);
+  const cv::Mat s = detail::as_mat(global_saliency);
+  const int w = s.cols, h = s.rows, side = std::max(w, h);
+  const double image_area = static_cast<double>(w) * h;
+  Image out(w, h, 1, SampleType::u8);
+  cv::Mat result = detail::as_mat(out);
+  cv::Mat labels_all = cv::Mat::zeros(h, w, CV_16U);
+  if (strength) strength->clear();
+
+  const float threshold = std::max(o.min_threshold, o.threshold_factor * static_cast<float>(cv::mean(s)[0]));
+  cv::Mat salient = s >= threshold;
+  if (cv::countNonZero(salient) == 0) {
+    if (labels_out) *labels_out = detail::to_image(labels_all);
+    return out;
+  }
+  const int join = std::max(1, static_cast<int>(std::lround(o.join_radius * side)));
+  cv::morphologyEx(salient, salient, cv::MORPH_CLOSE, disc(join));
+  fill_holes(salient);
+
+  const Image lab_image = detail::to_lab(photo);  // as_mat only views: the image must outlive it
+  const cv::Mat lab = detail::as_mat(lab_image);
+  const cv::Mat tmask = tmask_in.empty() ? cv::Mat::zeros(h, w, CV_8U) : detail::as_mat(tmask_in) != 0;
+  cv::Mat t_labels, t_stats, t_centroids;
+  cv::connectedComponentsWithStats(tmask, t_labels, t_stats, t_centroids, 8, CV_32S);
+
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(salient, labels, stats, centroids, 8, CV_32S);
+  const int grow = std::max(1, static_cast<int>(std::lround(o.margin * side)));
+  int kept = 0;
+  for (int i = 1; i < n; ++i) {
+    const int area = stats.at<int>(i, cv::CC_STAT_AREA);
+    if (area < o.min_area * image_area || area > o.max_area * image_area) continue;
+    const cv::Rect box(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
+                       stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
+    const bool spans_width = box.x == 0 && box.x + box.width == w;
+    const bool spans_height = box.y == 0 && box.y + box.height == h;
+    if (spans_width || spans_height) continue;
+    // Contrast against a ring around the blob, computed inside a padded box.
+    const int ring = std::max(2, std::min(box.width, box.height) / 4);
+    const cv::Rect around =
+        (box + cv::Size(2 * ring, 2 * ring) - cv::Point(ring, ring)) & cv::Rect(0, 0, w, h);
+    const cv::Mat blob = labels(around) == i;
+    cv::Mat outer;
+    cv::dilate(blob, outer, disc(ring));
+    outer &= ~blob;
+    const double inside = cv::mean(s(around), blob)[0];
+    const double outside = cv::countNonZero(outer) ? cv::mean(s(around), outer)[0] : 0.0;
+    if (inside < o.min_saliency || inside < o.min_contrast * outside) continue;
+    if (is_texture(blob, outer, around, tmask, t_labels, t_stats, lab, o)) continue;
+    if (kept == 65535) break;  // the label type's limit; no photo has that many objects
+    ++kept;
+    const cv::Rect grown_box =
+        (around + cv::Size(2 * grow, 2 * grow) - cv::Point(grow, grow)) & cv::Rect(0, 0, w, h);
+    cv::Mat grown;
+    cv::dilate(labels(grown_box) == i, grown, disc(grow));
+    result(grown_box).setTo(255, grown);
+    labels_all(grown_box).setTo(kept, grown);
+    if (strength) strength->push_back(static_cast<float>(inside));
+  }
+  if (labels_out) *labels_out = detail::to_image(labels_all);
+  return out;
+}
+
+}  // namespace retarget
