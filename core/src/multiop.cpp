@@ -158,7 +158,7 @@ struct Work {
   Image rgb;     // the pixels (the seam finder's intensities), in the photo's type and channels
   Image sig;     // f32 significance
   Image labels;  // u8 nearest palette colour per pixel
-  Image keep;    // u8 rigid regions (see rigid_regions), or empty
+  Image keep;    // u8 regions the crop must not cut (rigid ones and whole ones), or empty
 
   int width() const { return sig.width(); }
   Work transposed() const {
@@ -423,7 +423,9 @@ Choice choose(const Work& source, int tw, int th, const Context& ctx, const std:
 
 // What the full-resolution plan carries: the image and significance after the ops so far.
 struct Full {
-  Image image, sig, keep;  // keep: the rigid regions, or empty
+  Image image, sig;
+  Image keep;   // the rigid regions, or empty
+  Image whole;  // what the crop must not cut: the rigid and the whole regions, or empty
 };
 
 // Appends the ops of one axis (given as the width of the oriented `cur`) and updates `cur`.
@@ -431,7 +433,7 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOpti
                 std::vector<Op>& ops, const JobControl& job, double from, double to) {
   const int w = cur.sig.width(), change = target - w;
   int crop = 0, seams = 0;
-  const Span extent = kept_extent(cur.keep);
+  const Span extent = kept_extent(cur.whole);
   amounts(g, change, opt.search_steps, w, extent, crop, seams);
   if (crop > 0) {
     double kept = 0.0;
@@ -443,6 +445,7 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOpti
     cur.image = crop_columns(cur.image, x0, w - crop);
     cur.sig = crop_columns(cur.sig, x0, w - crop);
     if (!cur.keep.empty()) cur.keep = crop_columns(cur.keep, x0, w - crop);
+    if (!cur.whole.empty()) cur.whole = crop_columns(cur.whole, x0, w - crop);
   }
   if (seams == 0) return;
   if (change < 0) {
@@ -450,6 +453,7 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOpti
     cur.image = remove_seams(cur.image, op.seams);
     cur.sig = remove_seams(cur.sig, op.seams);
     if (!cur.keep.empty()) cur.keep = remove_seams(cur.keep, op.seams);
+    if (!cur.whole.empty()) cur.whole = remove_seams(cur.whole, op.seams);
     ops.push_back(std::move(op));
     return;
   }
@@ -464,6 +468,7 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOpti
     cur.image = insert_seams(cur.image, op.seams, Resample::linear);
     cur.sig = insert_seams(cur.sig, op.seams, Resample::linear);
     if (!cur.keep.empty()) cur.keep = insert_seams(cur.keep, op.seams, Resample::nearest);
+    if (!cur.whole.empty()) cur.whole = insert_seams(cur.whole, op.seams, Resample::nearest);
     ops.push_back(std::move(op));
     left -= n;
   }
@@ -537,11 +542,12 @@ const char* to_string(Method method) {
 
 OpPlan plan_retarget(const Image& image, const Image& significance, int target_width, int target_height,
                      Method method, const MultiOpOptions& options, const JobControl& job) {
-  return plan_retarget(image, significance, Image(), target_width, target_height, method, options, job);
+  return plan_retarget(image, significance, Image(), Image(), target_width, target_height, method, options, job);
 }
 
-OpPlan plan_retarget(const Image& image, const Image& significance_in, const Image& keep, int target_width,
-                     int target_height, Method method, const MultiOpOptions& options, const JobControl& job) {
+OpPlan plan_retarget(const Image& image, const Image& significance_in, const Image& keep, const Image& whole,
+                     int target_width, int target_height, Method method, const MultiOpOptions& options,
+                     const JobControl& job) {
   if (image.empty()) throw Error(ErrorKind::usage, "plan_retarget: the image is empty");
   const int w = image.width(), h = image.height();
   if (significance_in.width() != w || significance_in.height() != h || significance_in.channels() != 1 ||
@@ -549,9 +555,10 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
     throw Error(ErrorKind::usage,
                 "plan_retarget: the significance must be 1-channel f32 of the image's size " +
                     std::to_string(w) + "x" + std::to_string(h));
-  if (!keep.empty() && (keep.width() != w || keep.height() != h))
-    throw Error(ErrorKind::usage, "plan_retarget: the kept regions must be a mask of the image's size " +
-                                      std::to_string(w) + "x" + std::to_string(h));
+  for (const Image* m : {&keep, &whole})
+    if (!m->empty() && (m->width() != w || m->height() != h || m->channels() != 1 || m->type() != SampleType::u8))
+      throw Error(ErrorKind::usage, "plan_retarget: the kept regions must be a 1-channel u8 mask of the image's size " +
+                                        std::to_string(w) + "x" + std::to_string(h));
   const auto check_target = [](int t, int s, const char* axis) {
     if (t < 1 || t > 4 * s)
       throw Error(ErrorKind::usage, std::string("target ") + axis + " " + std::to_string(t) +
@@ -570,11 +577,19 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
   // Kept regions are rigid: no seam may enter them (significance 1 is the seam finder's hard
   // protection), no crop cuts them, and the final scale copies their columns and rows.
   const Image rigid = rigid_regions(keep);
+  // What neither a seam nor the crop may enter: the rigid regions and the whole ones.
+  Image uncut = rigid;
+  if (!whole.empty()) {
+    Image both = keep.empty() ? Image(w, h, 1, SampleType::u8) : keep;
+    cv::Mat b = detail::as_mat(both);
+    b.setTo(255, detail::as_mat(whole) != 0);
+    uncut = rigid_regions(both);
+  }
   Image significance = significance_in;
-  if (!rigid.empty())
+  if (!uncut.empty())
     for (int y = 0; y < h; ++y) {
       float* s = significance.row<float>(y);
-      const std::uint8_t* k = rigid.row<std::uint8_t>(y);
+      const std::uint8_t* k = uncut.row<std::uint8_t>(y);
       for (int x = 0; x < w; ++x)
         if (k[x]) s[x] = 1.0f;
     }
@@ -598,10 +613,10 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
   Work source;
   source.rgb = detail::to_image(small);
   source.sig = detail::to_image(small_sig);
-  if (!rigid.empty()) {
+  if (!uncut.empty()) {
     cv::Mat small_keep;
-    cv::resize(detail::as_mat(rigid), small_keep, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
-    source.keep = rigid_regions(detail::to_image(small_keep != 0));
+    cv::resize(detail::as_mat(uncut), small_keep, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
+    source.keep = detail::to_image(small_keep != 0);
   }
   const Image lab = detail::to_lab(source.rgb);
   ctx.palette = detail::dominant_colours(lab, options.dominant_colours, job);
@@ -620,13 +635,13 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
   job.report({"plan", 0, 0, plan.cost, 0.7});
 
   // The full-resolution plan. The search used the working copy only to pick the fractions.
-  Full cur{image, significance, rigid};
+  Full cur{image, significance, rigid, uncut};
   if (target_width != w)
     build_axis(cur, Axis::width, target_width, choice.width, options, plan.ops, job, 0.7, 0.85);
   int out_w = cur.sig.width(), out_h = cur.sig.height();
   Image rigid_now = cur.keep;
   if (target_height != h) {
-    Full rotated{transposed(cur.image), transposed(cur.sig), transposed_mask(cur.keep)};
+    Full rotated{transposed(cur.image), transposed(cur.sig), transposed_mask(cur.keep), transposed_mask(cur.whole)};
     build_axis(rotated, Axis::height, target_height, choice.height, options, plan.ops, job, 0.85, 1.0);
     out_w = rotated.sig.height();
     out_h = rotated.sig.width();

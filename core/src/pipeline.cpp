@@ -531,8 +531,10 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       const Image& significance = results_.significance ? *results_.significance : flat;
       Image rigid =
           rigid_pieces(significance, object_labels_, object_strength_, m, target_width(), target_height());
+      // Objects too large to keep rigid are still not cropped off (a crop may cut only scenery).
+      const Image whole = m == Method::scale || !results_.keep ? Image() : *results_.keep;
       results_.plan = std::make_shared<const OpPlan>(plan_retarget(
-          guide, significance, rigid, target_width(), target_height(), m, options_.multiop, job));
+          guide, significance, rigid, whole, target_width(), target_height(), m, options_.multiop, job));
       results_.rigid = share(std::move(rigid));
       break;
     }

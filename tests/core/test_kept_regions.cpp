@@ -200,9 +200,41 @@ TEST(KeptRegions, EveryPlanMovesAKeptRegionAsOnePiece) {
         Case{Method::multiop, w * 3 / 5, h * 4 / 5}, Case{Method::multiop, w * 3 / 2, h}}) {
     const std::string what = std::string(retarget::to_string(c.method)) + " to " + std::to_string(c.tw) +
                              "x" + std::to_string(c.th);
-    const OpPlan plan = retarget::plan_retarget(guide, significance, keep, c.tw, c.th, c.method);
+    const OpPlan plan = retarget::plan_retarget(guide, significance, keep, Image(), c.tw, c.th, c.method);
     EXPECT_EQ(plan.target_width, c.tw);
     expect_plan_keeps(photo, keep, plan, what);
+  }
+}
+
+// A whole region (an object too large to keep rigid) is neither cropped off nor carved: all of its
+// rows are still in the result, its columns at most scaled.
+TEST(KeptRegions, WholeRegionsAreNotCroppedOff) {
+  const Image photo = sample("coffee.jpg", 160).pixels;
+  const int w = photo.width(), h = photo.height();
+  Image significance(w, h, 1, SampleType::f32);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) significance.row<float>(y)[x] = x < w / 2 ? 0.05f : 0.9f;  // crop the left
+  Image whole(w, h, 1, SampleType::u8);
+  for (int y = h / 3; y < 2 * h / 3; ++y)
+    for (int x = 4; x < w / 4; ++x) whole.row<std::uint8_t>(y)[x] = 255;
+  const Image guide = retarget::convert(photo, SampleType::f32);
+  for (Method m : {Method::crop, Method::multiop}) {
+    const OpPlan free_plan = retarget::plan_retarget(guide, significance, Image(), Image(), w / 2, h, m);
+    EXPECT_LT(count(retarget::apply_plan(free_plan, whole, Resample::nearest)), count(whole) / 2)
+        << "without the region the left side should be cropped";
+    const OpPlan plan = retarget::plan_retarget(guide, significance, Image(), whole, w / 2, h, m);
+    const Image moved = retarget::apply_plan(plan, whole, Resample::nearest);
+    // Every row of the region still has pixels of it, and its columns are at most scaled by 1/2.
+    int rows = 0;
+    for (int y = 0; y < h; ++y) {
+      int n = 0;
+      for (int x = 0; x < moved.width(); ++x) n += moved.row<std::uint8_t>(y)[x] != 0;
+      rows += n > 0;
+      if (n > 0) {
+        EXPECT_GE(n, (w / 4 - 4) / 2 - 1) << retarget::to_string(m) << " row " << y;
+      }
+    }
+    EXPECT_EQ(rows, 2 * h / 3 - h / 3) << retarget::to_string(m);
   }
 }
 
@@ -213,7 +245,7 @@ TEST(KeptRegions, RefusesKeptRegionsThatCannotFit) {
   for (int y = 10; y < 20; ++y)
     for (int x = 5; x < 50; ++x) keep.row<std::uint8_t>(y)[x] = 255;
   try {
-    retarget::plan_retarget(retarget::convert(photo, SampleType::f32), significance, keep, 30, 40,
+    retarget::plan_retarget(retarget::convert(photo, SampleType::f32), significance, keep, Image(), 30, 40,
                             Method::multiop);
     FAIL() << "a 47-px kept region fitted in 30 px";
   } catch (const Error& e) {

@@ -56,10 +56,12 @@ OpPlan plan_retarget(const Image& image, const Image& significance, int target_w
 // enters a region (see rigid_regions), the crop window holds all of them whenever the kept span
 // fits in it (otherwise the crop is reduced and scaling takes the rest), and the final scale
 // copies every column and row that holds a kept pixel unscaled (ScaleOp's kept spans). A seam
-// crosses a region only where no seam can avoid it (the region spans the image). Throws
-// Error(usage), besides the reasons above, when the kept columns or rows alone exceed the target.
-OpPlan plan_retarget(const Image& image, const Image& significance, const Image& keep, int target_width,
-                     int target_height, Method method, const MultiOpOptions& options = {},
+// crosses a region only where no seam can avoid it (the region spans the image). The regions of
+// `whole` (same format, may be empty) are kept from seams and the crop in the same way but may
+// be scaled: squeezed perhaps, never cut off or carved. Throws Error(usage), besides the reasons above, when
+// the kept columns or rows alone exceed the target.
+OpPlan plan_retarget(const Image& image, const Image& significance, const Image& keep, const Image& whole,
+                     int target_width, int target_height, Method method, const MultiOpOptions& options = {},
                      const JobControl& job = {});
 
 // What a seam may not take so that every connected region of `keep` (non-zero pixels) moves as

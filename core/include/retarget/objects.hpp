@@ -28,8 +28,8 @@ struct ObjectOptions {
   // An object stands out: its mean saliency is at least this times the mean of a ring around it
   // (the ring as wide as a quarter of the object's smaller bounding-box side), and at least
   // min_saliency (the maps span [0,1]): a centre prior alone makes a faint central blob.
-  float min_contrast = 2.0f;
-  float min_saliency = 0.45f;
+  float min_contrast = 1.6f;
+  float min_saliency = 0.35f;
   // Blobs that are mostly T-region (see salient_objects).
   float min_texture_colour_contrast = 12.0f;  // CIELAB distance of the mean colours, blob vs ring
   float max_texture_share = 0.6f;             // of the T-components the blob overlaps
