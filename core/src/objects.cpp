@@ -39,17 +39,38 @@ void check(const Image& saliency, const Image& photo, const Image& tmask, const 
   if (!in(o.threshold_factor, 0.0f, 100.0f) || !in(o.min_threshold, 0.0f, 1.0f) ||
       !in(o.join_radius, 0.0f, 0.25f) || !in(o.min_area, 0.0f, 1.0f) || !in(o.max_area, o.min_area, 1.0f) ||
       !in(o.min_contrast, 0.0f, 100.0f) || !in(o.min_saliency, 0.0f, 1.0f) || !in(o.margin, 0.0f, 0.25f) ||
-      !in(o.min_texture_colour_contrast, 0.0f, 300.0f) || !in(o.max_texture_share, 0.0f, 1.0f))
+      !in(o.min_texture_colour_contrast, 0.0f, 300.0f) || !in(o.max_texture_share, 0.0f, 1.0f) ||
+      !in(o.min_texture_solidity, 0.0f, 1.0f) || o.texel_pieces < 2 || !in(o.island_max_area, 0.0f, 1.0f) ||
+      !in(o.island_ring_texture, 0.0f, 1.0f))
     throw Error(ErrorKind::usage, "salient_objects: an option is out of range");
 }
 
 // A blob that is mostly T-region is that texture (or more of it), not an object in it, unless its
 // colour stands out from its ring and it is only part of the texture region it overlaps.
-bool is_texture(const cv::Mat& blob, const cv::Mat& ring, const cv::Rect& around, const cv::Mat& tmask,
-                const cv::Mat& t_labels, const cv::Mat& t_stats, const cv::Mat& lab, const ObjectOptions& o) {
+bool is_texture(const cv::Mat& blob, const cv::Mat& ring, const cv::Mat& raw, const cv::Rect& around,
+                const cv::Mat& tmask, const cv::Mat& t_labels, const cv::Mat& t_stats, const cv::Mat& lab,
+                const ObjectOptions& o) {
   const cv::Mat t_in_blob = tmask(around) & blob;
   const int area = cv::countNonZero(blob), textured = cv::countNonZero(t_in_blob);
   if (2 * textured <= area) return false;
+  // Texels: salient pieces of similar size that only the joining made one blob (bright stripes of
+  // a wave pattern, a row of cups), or a blob far from convex.
+  cv::Mat piece_labels, piece_stats, piece_centroids;
+  const int pieces = cv::connectedComponentsWithStats(raw & blob, piece_labels, piece_stats, piece_centroids, 8);
+  int largest = 0;
+  for (int i = 1; i < pieces; ++i) largest = std::max(largest, piece_stats.at<int>(i, cv::CC_STAT_AREA));
+  int similar = 0;
+  for (int i = 1; i < pieces; ++i) similar += piece_stats.at<int>(i, cv::CC_STAT_AREA) * 4 >= largest;
+  if (similar >= o.texel_pieces) return true;
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(blob.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  double hull_area = 0.0;
+  for (const auto& c : contours) {
+    std::vector<cv::Point> hull;
+    cv::convexHull(c, hull);
+    hull_area += cv::contourArea(hull);
+  }
+  if (hull_area > 0.0 && area < o.min_texture_solidity * hull_area) return true;
   const cv::Scalar a = cv::mean(lab(around), blob), b = cv::mean(lab(around), ring);
   const double colour = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
                                   (a[2] - b[2]) * (a[2] - b[2]));
@@ -84,6 +105,7 @@ Image salient_objects(const Image& global_saliency, const Image& photo, const Im
 
   const float threshold = std::max(o.min_threshold, o.threshold_factor * static_cast<float>(cv::mean(s)[0]));
   cv::Mat salient = s >= threshold;
+  const cv::Mat raw = salient.clone();  // before the blobs are joined: texels stay apart here
   if (cv::countNonZero(salient) == 0) {
     if (labels_out) *labels_out = detail::to_image(labels_all);
     return out;
@@ -121,7 +143,7 @@ Image salient_objects(const Image& global_saliency, const Image& photo, const Im
     const double inside = cv::mean(s(around), blob)[0];
     const double outside = cv::countNonZero(outer) ? cv::mean(s(around), outer)[0] : 0.0;
     if (inside < o.min_saliency || inside < o.min_contrast * outside) continue;
-    if (is_texture(blob, outer, around, tmask, t_labels, t_stats, lab, o)) continue;
+    if (is_texture(blob, outer, raw(around), around, tmask, t_labels, t_stats, lab, o)) continue;
     if (kept == 65535) break;  // the label type's limit; no photo has that many objects
     ++kept;
     const cv::Rect grown_box =
@@ -131,6 +153,48 @@ Image salient_objects(const Image& global_saliency, const Image& photo, const Im
     result(grown_box).setTo(255, grown);
     labels_all(grown_box).setTo(kept, grown);
     if (strength) strength->push_back(static_cast<float>(inside));
+  }
+
+  // Islands: compact non-texture parts surrounded by texture (a sign in the grass, a stone on
+  // gravel). The global saliency can miss them, above all near the border, which its background
+  // prior darkens; the T-mask still tells them apart.
+  if (!tmask_in.empty() && o.island_max_area > 0.0f) {
+    cv::Mat il_labels, il_stats, il_centroids;
+    const int m = cv::connectedComponentsWithStats(~tmask, il_labels, il_stats, il_centroids, 8, CV_32S);
+    for (int i = 1; i < m && kept < 65535; ++i) {
+      const int area = il_stats.at<int>(i, cv::CC_STAT_AREA);
+      if (area < o.min_area * image_area || area > o.island_max_area * image_area) continue;
+      const cv::Rect box(il_stats.at<int>(i, cv::CC_STAT_LEFT), il_stats.at<int>(i, cv::CC_STAT_TOP),
+                         il_stats.at<int>(i, cv::CC_STAT_WIDTH), il_stats.at<int>(i, cv::CC_STAT_HEIGHT));
+      const int ring = std::max(2, std::min(box.width, box.height) / 4);
+      const cv::Rect around =
+          (box + cv::Size(2 * ring, 2 * ring) - cv::Point(ring, ring)) & cv::Rect(0, 0, w, h);
+      const cv::Mat island = il_labels(around) == i;
+      if (cv::countNonZero(labels_all(around) & island) > 0) continue;  // already an object
+      cv::Mat outer;
+      cv::dilate(island, outer, disc(ring));
+      outer &= ~island;
+      const int ring_pixels = cv::countNonZero(outer);
+      if (ring_pixels == 0 || cv::countNonZero(outer & tmask(around)) < o.island_ring_texture * ring_pixels)
+        continue;
+      std::vector<std::vector<cv::Point>> contours;
+      cv::findContours(island.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+      double hull_area = 0.0;
+      for (const auto& c : contours) {
+        std::vector<cv::Point> hull;
+        cv::convexHull(c, hull);
+        hull_area += cv::contourArea(hull);
+      }
+      if (hull_area > 0.0 && area < o.min_texture_solidity * hull_area) continue;
+      ++kept;
+      const cv::Rect grown_box =
+          (around + cv::Size(2 * grow, 2 * grow) - cv::Point(grow, grow)) & cv::Rect(0, 0, w, h);
+      cv::Mat grown;
+      cv::dilate(il_labels(grown_box) == i, grown, disc(grow));
+      result(grown_box).setTo(255, grown);
+      labels_all(grown_box).setTo(kept, grown);
+      if (strength) strength->push_back(static_cast<float>(cv::mean(s(around), island)[0]));
+    }
   }
   if (labels_out) *labels_out = detail::to_image(labels_all);
   return out;
