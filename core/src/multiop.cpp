@@ -542,7 +542,8 @@ const char* to_string(Method method) {
 
 OpPlan plan_retarget(const Image& image, const Image& significance, int target_width, int target_height,
                      Method method, const MultiOpOptions& options, const JobControl& job) {
-  return plan_retarget(image, significance, Image(), Image(), target_width, target_height, method, options, job);
+  return plan_retarget(image, significance, Image(), Image(), target_width, target_height, method, options,
+                       job);
 }
 
 OpPlan plan_retarget(const Image& image, const Image& significance_in, const Image& keep, const Image& whole,
@@ -556,9 +557,11 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
                 "plan_retarget: the significance must be 1-channel f32 of the image's size " +
                     std::to_string(w) + "x" + std::to_string(h));
   for (const Image* m : {&keep, &whole})
-    if (!m->empty() && (m->width() != w || m->height() != h || m->channels() != 1 || m->type() != SampleType::u8))
-      throw Error(ErrorKind::usage, "plan_retarget: the kept regions must be a 1-channel u8 mask of the image's size " +
-                                        std::to_string(w) + "x" + std::to_string(h));
+    if (!m->empty() &&
+        (m->width() != w || m->height() != h || m->channels() != 1 || m->type() != SampleType::u8))
+      throw Error(ErrorKind::usage,
+                  "plan_retarget: the kept regions must be a 1-channel u8 mask of the image's size " +
+                      std::to_string(w) + "x" + std::to_string(h));
   const auto check_target = [](int t, int s, const char* axis) {
     if (t < 1 || t > 4 * s)
       throw Error(ErrorKind::usage, std::string("target ") + axis + " " + std::to_string(t) +
@@ -641,7 +644,8 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
   int out_w = cur.sig.width(), out_h = cur.sig.height();
   Image rigid_now = cur.keep;
   if (target_height != h) {
-    Full rotated{transposed(cur.image), transposed(cur.sig), transposed_mask(cur.keep), transposed_mask(cur.whole)};
+    Full rotated{transposed(cur.image), transposed(cur.sig), transposed_mask(cur.keep),
+                 transposed_mask(cur.whole)};
     build_axis(rotated, Axis::height, target_height, choice.height, options, plan.ops, job, 0.85, 1.0);
     out_w = rotated.sig.height();
     out_h = rotated.sig.width();

@@ -40,8 +40,7 @@ void check(const Image& saliency, const Image& photo, const Image& tmask, const 
       !in(o.join_radius, 0.0f, 0.25f) || !in(o.min_area, 0.0f, 1.0f) || !in(o.max_area, o.min_area, 1.0f) ||
       !in(o.min_contrast, 0.0f, 100.0f) || !in(o.min_saliency, 0.0f, 1.0f) || !in(o.margin, 0.0f, 0.25f) ||
       !in(o.min_texture_colour_contrast, 0.0f, 300.0f) || !in(o.max_texture_share, 0.0f, 1.0f) ||
-      !in(o.min_texture_solidity, 0.0f, 1.0f) || o.texel_pieces < 2 || !in(o.island_max_area, 0.0f, 1.0f) ||
-      !in(o.island_ring_texture, 0.0f, 1.0f))
+      !in(o.min_texture_solidity, 0.0f, 1.0f) || o.texel_pieces < 2)
     throw Error(ErrorKind::usage, "salient_objects: an option is out of range");
 }
 
@@ -56,7 +55,8 @@ bool is_texture(const cv::Mat& blob, const cv::Mat& ring, const cv::Mat& raw, co
   // Texels: salient pieces of similar size that only the joining made one blob (bright stripes of
   // a wave pattern, a row of cups), or a blob far from convex.
   cv::Mat piece_labels, piece_stats, piece_centroids;
-  const int pieces = cv::connectedComponentsWithStats(raw & blob, piece_labels, piece_stats, piece_centroids, 8);
+  const int pieces =
+      cv::connectedComponentsWithStats(raw & blob, piece_labels, piece_stats, piece_centroids, 8);
   int largest = 0;
   for (int i = 1; i < pieces; ++i) largest = std::max(largest, piece_stats.at<int>(i, cv::CC_STAT_AREA));
   int similar = 0;
@@ -155,47 +155,6 @@ Image salient_objects(const Image& global_saliency, const Image& photo, const Im
     if (strength) strength->push_back(static_cast<float>(inside));
   }
 
-  // Islands: compact non-texture parts surrounded by texture (a sign in the grass, a stone on
-  // gravel). The global saliency can miss them, above all near the border, which its background
-  // prior darkens; the T-mask still tells them apart.
-  if (!tmask_in.empty() && o.island_max_area > 0.0f) {
-    cv::Mat il_labels, il_stats, il_centroids;
-    const int m = cv::connectedComponentsWithStats(~tmask, il_labels, il_stats, il_centroids, 8, CV_32S);
-    for (int i = 1; i < m && kept < 65535; ++i) {
-      const int area = il_stats.at<int>(i, cv::CC_STAT_AREA);
-      if (area < o.min_area * image_area || area > o.island_max_area * image_area) continue;
-      const cv::Rect box(il_stats.at<int>(i, cv::CC_STAT_LEFT), il_stats.at<int>(i, cv::CC_STAT_TOP),
-                         il_stats.at<int>(i, cv::CC_STAT_WIDTH), il_stats.at<int>(i, cv::CC_STAT_HEIGHT));
-      const int ring = std::max(2, std::min(box.width, box.height) / 4);
-      const cv::Rect around =
-          (box + cv::Size(2 * ring, 2 * ring) - cv::Point(ring, ring)) & cv::Rect(0, 0, w, h);
-      const cv::Mat island = il_labels(around) == i;
-      if (cv::countNonZero(labels_all(around) & island) > 0) continue;  // already an object
-      cv::Mat outer;
-      cv::dilate(island, outer, disc(ring));
-      outer &= ~island;
-      const int ring_pixels = cv::countNonZero(outer);
-      if (ring_pixels == 0 || cv::countNonZero(outer & tmask(around)) < o.island_ring_texture * ring_pixels)
-        continue;
-      std::vector<std::vector<cv::Point>> contours;
-      cv::findContours(island.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
-      double hull_area = 0.0;
-      for (const auto& c : contours) {
-        std::vector<cv::Point> hull;
-        cv::convexHull(c, hull);
-        hull_area += cv::contourArea(hull);
-      }
-      if (hull_area > 0.0 && area < o.min_texture_solidity * hull_area) continue;
-      ++kept;
-      const cv::Rect grown_box =
-          (around + cv::Size(2 * grow, 2 * grow) - cv::Point(grow, grow)) & cv::Rect(0, 0, w, h);
-      cv::Mat grown;
-      cv::dilate(il_labels(grown_box) == i, grown, disc(grow));
-      result(grown_box).setTo(255, grown);
-      labels_all(grown_box).setTo(kept, grown);
-      if (strength) strength->push_back(static_cast<float>(cv::mean(s(around), island)[0]));
-    }
-  }
   if (labels_out) *labels_out = detail::to_image(labels_all);
   return out;
 }

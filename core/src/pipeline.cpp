@@ -131,9 +131,10 @@ std::vector<Piece> pieces_of(const cv::Mat& mask) {
 }
 
 // What the plan keeps rigid: every protected pixel (significance exactly 1), which must fit, and
-// as many of the objects as fit with them, the most salient first.
+// as many of the objects as fit with them, the most salient first. `whole` receives the
+// protected pixels and every object: what no seam or crop may cut.
 Image rigid_pieces(const Image& significance, const Image& object_labels, const std::vector<float>& strength,
-                   Method m, int tw, int th) {
+                   Method m, int tw, int th, Image& whole) {
   const int w = significance.width(), h = significance.height();
   Image rigid(w, h, 1, SampleType::u8);
   cv::Mat r = detail::as_mat(rigid);
@@ -143,13 +144,16 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
     throw Error(ErrorKind::usage, "the protected pixels do not fit in " + std::to_string(tw) + "x" +
                                       std::to_string(th) +
                                       " without being cut or squeezed: protect less of the photo");
+  whole = rigid;
   if (object_labels.empty() || strength.empty() || m == Method::scale) return rigid;
+  cv::Mat wm = detail::as_mat(whole);
   std::vector<int> order(strength.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return strength[a] > strength[b]; });
   const cv::Mat labels = detail::as_mat(object_labels);
   for (int i : order) {
     const cv::Mat object = labels == i + 1;
+    wm.setTo(255, object);
     std::vector<Piece> with = pieces;
     for (const Piece& p : pieces_of(object)) with.push_back(p);
     if (!pieces_fit(with, m, w, h, tw, th)) continue;
@@ -529,10 +533,10 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
         flat = Image(px.width(), px.height(), 1, SampleType::f32);
       }
       const Image& significance = results_.significance ? *results_.significance : flat;
-      Image rigid =
-          rigid_pieces(significance, object_labels_, object_strength_, m, target_width(), target_height());
       // Objects too large to keep rigid are still not cropped off (a crop may cut only scenery).
-      const Image whole = m == Method::scale || !results_.keep ? Image() : *results_.keep;
+      Image whole;
+      Image rigid = rigid_pieces(significance, object_labels_, object_strength_, m, target_width(),
+                                 target_height(), whole);
       results_.plan = std::make_shared<const OpPlan>(plan_retarget(
           guide, significance, rigid, whole, target_width(), target_height(), m, options_.multiop, job));
       results_.rigid = share(std::move(rigid));

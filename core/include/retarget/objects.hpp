@@ -35,10 +35,6 @@ struct ObjectOptions {
   float max_texture_share = 0.6f;             // of the T-components the blob overlaps
   int texel_pieces = 4;                       // salient pieces of similar size: texels
   float min_texture_solidity = 0.5f;          // area / convex hull area
-  // Islands: non-texture parts of at most island_max_area of the image whose ring is at least
-  // island_ring_texture T-region, as compact as min_texture_solidity. 0 turns them off.
-  float island_max_area = 0.05f;
-  float island_ring_texture = 0.8f;
   // The object's mask is grown by this many pixels (fraction of the longer side, at least 1 px):
   // saliency maps stop short of soft edges, and a halo of kept background costs nothing.
   float margin = 0.006f;
@@ -54,7 +50,6 @@ struct ObjectOptions {
 // min_texture_colour_contrast, it is not the bulk of the texture region it overlaps
 // (max_texture_share) — a textured patch on a plain background is salient but is that texture —
 // and it is one compact thing rather than texels joined (texel_pieces, min_texture_solidity).
-// Besides the salient blobs, compact non-texture islands inside the T-region are objects too.
 // Throws Error(usage) for a map that is not 1-channel f32, a photo or mask of another size, or
 // options out of range.
 Image salient_objects(const Image& global_saliency, const Image& photo, const Image& tmask,
