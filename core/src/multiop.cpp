@@ -58,6 +58,11 @@ Image transposed(const Image& src) {
   return out;
 }
 
+// Transposes the mask, or keeps it empty.
+Image transposed_mask(const Image& m) {
+  return m.empty() ? Image() : transposed(m);
+}
+
 Image crop_columns(const Image& src, int x0, int width) {
   if (x0 == 0 && width == src.width()) return src;
   Image out(width, src.height(), src.channels(), src.type());
@@ -163,7 +168,7 @@ struct Work {
   int width() const { return sig.width(); }
   Work transposed() const {
     return {retarget::transposed(rgb), retarget::transposed(sig), retarget::transposed(labels),
-            maybe_transposed(keep)};
+            transposed_mask(keep)};
   }
   Work cropped(int x0, int len) const {
     return {crop_columns(rgb, x0, len), crop_columns(sig, x0, len), crop_columns(labels, x0, len),
@@ -179,7 +184,6 @@ struct Work {
             insert_seams(labels, source_seams, Resample::nearest),
             keep.empty() ? Image() : insert_seams(keep, source_seams, Resample::nearest)};
   }
-  static Image maybe_transposed(const Image& m) { return m.empty() ? Image() : retarget::transposed(m); }
 };
 
 // The seams of one crop amount, found up to the largest count needed, with what each one costs.
@@ -472,11 +476,6 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOpti
     ops.push_back(std::move(op));
     left -= n;
   }
-}
-
-// Transposes the mask, or keeps it empty.
-Image transposed_mask(const Image& m) {
-  return m.empty() ? Image() : transposed(m);
 }
 
 }  // namespace
