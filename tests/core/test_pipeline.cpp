@@ -121,7 +121,8 @@ TEST(PipelineWorker, DeliversResultsAndCancelsPromptly) {
   job.method = ResizeMethod::synthesis;
   worker.submit(job);
   // Wait until the synthesis reports progress (the longest stage), then cancel and time how long
-  // the worker takes to go idle. (SLIC in the analysis takes no stop token yet: see the issue note.)
+  // the worker takes to go idle. (SLIC takes no stop token, so waiting for the synthesis keeps a
+  // running SLIC out of the measured time.)
   bool in_synthesis = false;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   while (!in_synthesis && std::chrono::steady_clock::now() < deadline) {

@@ -17,8 +17,9 @@ struct Size {
   int ew, eh, w, h, patch;
 };
 
-// The exact path must reproduce the CPU reference's costs bit for bit (the same operations in
-// the same order); the tensor-core path within the tolerances.
+// The exact path must reproduce the CPU reference's costs (relative 1e-6 per site); the
+// tensor-core path must find a cost within relative 1e-5 of the exact minimum for 99.9% of the
+// sites. Both: summed costs within relative 1e-4.
 void expect_parity(const Agreement& a, SearchPath path, const std::string& what) {
   SCOPED_TRACE(what + ": " + describe(a));
   EXPECT_LE(a.sum_rel(), 1e-4);
