@@ -163,6 +163,26 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
   return rigid;
 }
 
+// The distinct objects join the salient ones where they are not one already (labels after
+// theirs). The strength orders the objects when not all fit: the salient ones first (what the
+// photo is about; their mean saliency is at least min_saliency), then the distinct ones, the most
+// distinct first.
+void add_distinct_objects(const Image& photo, const PipelineOptions& options, Image& labels,
+                          std::vector<float>& strength, const JobControl& job) {
+  const Image map = patch_distinctness(photo, options.distinctness, job);
+  Image distinct;
+  std::vector<float> relative;
+  distinct_objects(map, options.distinct_objects, &relative, &distinct);
+  const cv::Mat found = detail::as_mat(distinct);
+  cv::Mat all = detail::as_mat(labels);
+  for (std::size_t i = 0; i < relative.size() && strength.size() < 65535; ++i) {
+    const cv::Mat own = (found == static_cast<int>(i + 1)) & (all == 0);
+    if (cv::countNonZero(own) == 0) continue;
+    strength.push_back(relative[i] * options.objects.min_saliency * 0.999f);
+    all.setTo(static_cast<int>(strength.size()), own);
+  }
+}
+
 std::shared_ptr<const Image> share(Image img) {
   return std::make_shared<const Image>(std::move(img));
 }
@@ -481,6 +501,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
         if (options_.keep_objects) {
           Image labels;
           salient_objects(sal.global, small_photo, small_tmask, options_.objects, &object_strength_, &labels);
+          add_distinct_objects(small_photo, options_, labels, object_strength_, job);
           object_labels_ = resized(labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
         }
       }

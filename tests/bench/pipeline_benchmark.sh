@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The whole pipeline (`retarget IN -o OUT --width 50%`, method synthesis, the CPU backend) on a
 # ~500 px and a ~2048 px photo: per-stage seconds from --report, wall time and peak resident memory
-# (the report's peak_rss_mib), and the machine it ran on. Goals (issue 4): under 20 s at
-# 500 px -> 250 px and under 3 minutes at 2048 px on the 2-core CPU machine.
+# (the report's peak_rss_mib), and the machine it ran on. Targets: under 20 s at 500 px -> 250 px
+# and under 3 minutes at 2048 px on a 2-core CPU machine.
 # Usage: pipeline_benchmark.sh [BUILD_DIR]
 # The 2048-px photo is made from the full-resolution original when it has been extracted
 # (../shared/data/get-originals.sh; RETARGET_PHOTOS names its folder), else upscaled from 500 px.

@@ -12,7 +12,7 @@
 //   texture      <- the photo, texture options
 //   tmask        <- texture, T strokes / T masks
 //   significance <- tmask, saliency options, protect/discard strokes / masks, --significance map;
-//                   also finds the salient objects and takes them and the protected pixels
+//                   also finds the salient and the distinct objects and takes them and the protected pixels
 //                   out of the T-mask (results.tmask is the mask after that)
 //   smoothing    <- the photo, smoothing options           (only for multiop and synthesis)
 //   plan         <- significance, smoothing, target size, method, multiop options
@@ -36,6 +36,7 @@
 #include <variant>
 #include <vector>
 
+#include "retarget/distinctness.hpp"
 #include "retarget/image.hpp"
 #include "retarget/io.hpp"
 #include "retarget/merge.hpp"
@@ -69,7 +70,10 @@ const char* to_string(Stage s);
 struct PipelineOptions {
   TextureOptions texture;
   SaliencyOptions saliency;
-  ObjectOptions objects;
+  ObjectOptions objects;  // objects of the global saliency
+  // Objects the saliency misses (inside textures, near the sides): distinct patches.
+  DistinctnessOptions distinctness;
+  DistinctObjectOptions distinct_objects;
   bool keep_objects = true;  // false: no object detection (only protected pixels are kept whole)
   // The smoothed photo only guides the plan, whose search runs on a 256-px copy anyway: above
   // 1024 px a reduced copy is smoothed (1.2 s -> 0.3 s at 2048 px on 2 cores).

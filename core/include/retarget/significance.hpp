@@ -1,5 +1,6 @@
-// The significance map: per-pixel importance in [0,1] that the resizing operators must keep.
-// Until the saliency stage lands (issue 3) it is the normalized gradient magnitude.
+// The significance map: per-pixel importance in [0,1] that the resizing operators must keep. The
+// pipeline's map comes from the saliency stage (saliency.hpp); the gradient magnitude here is the
+// plain map for tools and tests that run an operator without it.
 //
 // Reserved values: exactly 1 means "protect" (never carve there), exactly 0 means "discard"
 // (carve there first). Automatic maps therefore stay inside [1/255, 254/255].

@@ -1,0 +1,107 @@
+// Distinct objects from a patch-distinctness map: candidates well above the photo's typical
+// distinctness, kept when they are about the most distinct thing in the photo and stand out from
+// their surroundings.
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "cv_bridge.hpp"
+#include "retarget/distinctness.hpp"
+#include "retarget/error.hpp"
+
+namespace retarget {
+namespace {
+
+cv::Mat disc(int radius) {
+  return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
+}
+
+void check(const Image& map, const DistinctObjectOptions& o) {
+  if (map.empty() || map.channels() != 1 || map.type() != SampleType::f32)
+    throw Error(ErrorKind::usage, "distinct_objects needs a non-empty 1-channel f32 distinctness map");
+  const auto in = [](float v, float lo, float hi) { return std::isfinite(v) && v >= lo && v <= hi; };
+  if (!in(o.candidate_ratio, 0.0f, 100.0f) || !in(o.min_distance, 0.0f, 1000.0f) ||
+      !in(o.min_peak_ratio, 0.0f, 100.0f) || !in(o.min_relative_peak, 0.0f, 1.0f) ||
+      !in(o.min_ring_contrast, 0.0f, 100.0f) || !in(o.min_area, 0.0f, 1.0f) ||
+      !in(o.max_area, o.min_area, 1.0f) || !in(o.margin, 0.0f, 0.25f))
+    throw Error(ErrorKind::usage, "distinct_objects: an option is out of range");
+}
+
+float median(const cv::Mat& m) {
+  std::vector<float> v;
+  v.reserve(m.total());
+  for (int y = 0; y < m.rows; ++y) v.insert(v.end(), m.ptr<float>(y), m.ptr<float>(y) + m.cols);
+  auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+struct Candidate {
+  int label;
+  double peak;
+  cv::Rect box;
+};
+
+}  // namespace
+
+Image distinct_objects(const Image& map, const DistinctObjectOptions& o, std::vector<float>* strength,
+                       Image* labels_out) {
+  check(map, o);
+  const cv::Mat d = detail::as_mat(map);
+  const int w = d.cols, h = d.rows;
+  const double image_area = static_cast<double>(w) * h;
+  Image out(w, h, 1, SampleType::u8);
+  cv::Mat result = detail::as_mat(out);
+  cv::Mat labels_all = cv::Mat::zeros(h, w, CV_16U);
+  if (strength) strength->clear();
+
+  const double typical = std::max(1e-3f, median(d));
+  const cv::Mat candidates = (d >= o.candidate_ratio * typical) & (d >= o.min_distance);
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(candidates, labels, stats, centroids, 8, CV_32S);
+  std::vector<Candidate> kept;
+  double strongest = 0.0;
+  for (int i = 1; i < n; ++i) {
+    const int area = stats.at<int>(i, cv::CC_STAT_AREA);
+    if (area < o.min_area * image_area || area > o.max_area * image_area) continue;
+    const cv::Rect box(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
+                       stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
+    if ((box.x == 0 && box.br().x == w) || (box.y == 0 && box.br().y == h)) continue;  // scenery
+    double peak = 0.0;
+    cv::minMaxLoc(d(box), nullptr, &peak, nullptr, nullptr, labels(box) == i);
+    peak /= typical;
+    strongest = std::max(strongest, peak);
+    if (peak < o.min_peak_ratio) continue;
+    // Distinctness against a ring around the candidate, inside a padded box.
+    const int ring = std::max(3, std::min(box.width, box.height) / 2);
+    const cv::Rect around =
+        (box + cv::Size(2 * ring, 2 * ring) - cv::Point(ring, ring)) & cv::Rect(0, 0, w, h);
+    const cv::Mat blob = labels(around) == i;
+    cv::Mat outer;
+    cv::dilate(blob, outer, disc(ring));
+    outer &= ~blob;
+    const double inside = cv::mean(d(around), blob)[0];
+    const double outside = cv::countNonZero(outer) ? cv::mean(d(around), outer)[0] : 0.0;
+    if (inside < o.min_ring_contrast * outside) continue;
+    kept.push_back({i, peak, box});
+  }
+
+  const int grow = std::max(1, static_cast<int>(std::lround(o.margin * std::max(w, h))));
+  int count = 0;
+  for (const Candidate& c : kept) {
+    if (c.peak < o.min_relative_peak * strongest) continue;
+    if (count == 65535) break;  // the label type's limit
+    ++count;
+    const cv::Rect box =
+        (c.box + cv::Size(2 * grow, 2 * grow) - cv::Point(grow, grow)) & cv::Rect(0, 0, w, h);
+    cv::Mat grown;
+    cv::dilate(labels(box) == c.label, grown, disc(grow));
+    result(box).setTo(255, grown);
+    labels_all(box).setTo(count, grown);
+    if (strength) strength->push_back(static_cast<float>(c.peak / strongest));
+  }
+  if (labels_out) *labels_out = detail::to_image(labels_all);
+  return out;
+}
+
+}  // namespace retarget

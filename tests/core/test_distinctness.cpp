@@ -1,0 +1,186 @@
+// Patch distinctness and the distinct objects: a texture repeats, an object laid on it does not;
+// the pipeline keeps such an object whole even near the photo's side, where the global saliency's
+// border prior misses it.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <stop_token>
+#include <string>
+#include <vector>
+
+#include "retarget/distinctness.hpp"
+#include "retarget/error.hpp"
+#include "retarget/io.hpp"
+#include "retarget/op_plan.hpp"
+#include "retarget/pipeline.hpp"
+#include "retarget/visualize.hpp"
+
+using retarget::Error;
+using retarget::ErrorKind;
+using retarget::Image;
+using retarget::Resample;
+using retarget::SampleType;
+
+namespace {
+
+Image grass(int width) {
+  const retarget::Photo p = retarget::load_photo(std::string(RETARGET_SAMPLES_DIR) + "/grass.png");
+  const int height =
+      static_cast<int>(std::lround(static_cast<double>(p.pixels.height()) * width / p.pixels.width()));
+  const Image grey =
+      retarget::convert(retarget::resize_image(p.pixels, width, height, Resample::linear), SampleType::u8);
+  Image rgb(width, height, 3, SampleType::u8);  // the sample is grey; the objects are coloured
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x)
+      for (int c = 0; c < 3; ++c)
+        rgb.row<std::uint8_t>(y)[3 * x + c] = grey.row<std::uint8_t>(y)[x * grey.channels()];
+  return rgb;
+}
+
+// A disc of diagonal red and blue stripes (an object with inner contrast) drawn into an RGB u8
+// photo; returns its mask.
+Image draw_striped_disc(Image& photo, float cx, float cy, float r) {
+  Image mask(photo.width(), photo.height(), 1, SampleType::u8);
+  for (int y = 0; y < photo.height(); ++y)
+    for (int x = 0; x < photo.width(); ++x) {
+      if (std::hypot(x - cx, y - cy) > r) continue;
+      const bool red = static_cast<int>(std::floor((x + y) / 5.0)) % 2 == 0;
+      std::uint8_t* p = photo.row<std::uint8_t>(y) + 3 * x;
+      p[0] = red ? 220 : 30, p[1] = 40, p[2] = red ? 40 : 210;
+      mask.row<std::uint8_t>(y)[x] = 255;
+    }
+  return mask;
+}
+
+float median_of(const Image& map) {
+  std::vector<float> v;
+  for (int y = 0; y < map.height(); ++y)
+    v.insert(v.end(), map.row<float>(y), map.row<float>(y) + map.width());
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+double mean_in(const Image& map, const Image& mask) {
+  double sum = 0.0;
+  int n = 0;
+  for (int y = 0; y < map.height(); ++y)
+    for (int x = 0; x < map.width(); ++x)
+      if (mask.row<std::uint8_t>(y)[x]) sum += map.row<float>(y)[x], ++n;
+  return n ? sum / n : 0.0;
+}
+
+double covered(const Image& objects, const Image& mask) {
+  int in = 0, n = 0;
+  for (int y = 0; y < mask.height(); ++y)
+    for (int x = 0; x < mask.width(); ++x)
+      if (mask.row<std::uint8_t>(y)[x]) in += objects.row<std::uint8_t>(y)[x] != 0, ++n;
+  return n ? static_cast<double>(in) / n : 0.0;
+}
+
+}  // namespace
+
+TEST(Distinctness, AnObjectOnATextureIsDistinctAndFoundNearTheSide) {
+  Image photo = grass(256);
+  const int h = photo.height();
+  const Image disc = draw_striped_disc(photo, 22.0f, 0.55f * h, 0.08f * h);
+  const Image map = retarget::patch_distinctness(photo);
+  ASSERT_EQ(map.width(), photo.width());
+  ASSERT_EQ(map.height(), h);
+  EXPECT_GT(mean_in(map, disc), 3.0 * median_of(map));
+  std::vector<float> strength;
+  Image labels;
+  const Image objects = retarget::distinct_objects(map, {}, &strength, &labels);
+  ASSERT_FALSE(strength.empty());
+  EXPECT_GE(covered(objects, disc), 0.95);
+  EXPECT_LE(strength.size(), 3u) << "grass itself is no object";
+  const int label = labels.row<std::uint16_t>(static_cast<int>(0.55f * h))[22];
+  ASSERT_GT(label, 0);
+  EXPECT_FLOAT_EQ(strength[static_cast<std::size_t>(label - 1)], 1.0f)
+      << "the disc is the most distinct thing";
+}
+
+TEST(Distinctness, AnExactlyRepeatingTextureHasNothingDistinct) {
+  const Image g = grass(256);
+  Image tiled(240, 160, 3, SampleType::u8);
+  for (int y = 0; y < tiled.height(); ++y)
+    for (int x = 0; x < tiled.width(); ++x)
+      std::memcpy(tiled.row<std::uint8_t>(y) + 3 * x, g.row<std::uint8_t>(40 + y % 40) + 3 * (60 + x % 40),
+                  3);
+  const Image map = retarget::patch_distinctness(tiled);
+  float worst = 0.0f;
+  for (int y = 8; y < tiled.height() - 8; ++y)
+    for (int x = 8; x < tiled.width() - 8; ++x) worst = std::max(worst, map.row<float>(y)[x]);
+  EXPECT_LT(worst, 0.5f) << "every patch has an exact copy one period away";
+  std::vector<float> strength;
+  const Image objects = retarget::distinct_objects(map, {}, &strength);
+  EXPECT_TRUE(strength.empty());
+}
+
+TEST(Distinctness, RejectsBadInputAndStopsWhenCancelled) {
+  EXPECT_THROW(retarget::patch_distinctness(Image()), Error);
+  const Image photo = grass(64);
+  retarget::DistinctnessOptions even;
+  even.patch = 6;
+  EXPECT_THROW(retarget::patch_distinctness(photo, even), Error);
+  retarget::DistinctnessOptions wide;
+  wide.exclusion = 0.9f;
+  EXPECT_THROW(retarget::patch_distinctness(photo, wide), Error);
+  EXPECT_THROW(retarget::distinct_objects(Image(8, 8, 1, SampleType::u8)), Error);
+  retarget::DistinctObjectOptions bad;
+  bad.max_area = bad.min_area / 2;
+  EXPECT_THROW(retarget::distinct_objects(Image(8, 8, 1, SampleType::f32), bad), Error);
+
+  std::stop_source stop;
+  stop.request_stop();
+  retarget::JobControl job;
+  job.stop = stop.get_token();
+  try {
+    retarget::patch_distinctness(photo, {}, job);
+    ADD_FAILURE() << "no cancellation";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::cancelled);
+  }
+}
+
+// The disc near the left side of a grass photo (the whole-image rule re-synthesizes everything
+// else) comes out of the synthesis pixel for pixel, translated.
+TEST(Distinctness, ThePipelineKeepsADistinctObjectWhole) {
+  const int w = 240;
+  Image pixels = grass(w);
+  const int h = pixels.height();
+  const Image disc = draw_striped_disc(pixels, 20.0f, 0.5f * h, 0.08f * h);
+  retarget::Photo photo;
+  photo.pixels = pixels;
+  retarget::Pipeline p(photo);
+  p.set_method(retarget::ResizeMethod::synthesis);
+  p.set_target(w / 2, h);
+  p.run({});
+  const auto& r = p.results();
+  ASSERT_TRUE(r.objects && r.rigid && r.result && r.plan);
+  EXPECT_GE(covered(*r.objects, disc), 0.95);
+  EXPECT_GE(covered(*r.rigid, disc), 0.95) << "the plan did not move the object as one piece";
+  const Image moved = retarget::apply_plan(*r.plan, disc, Resample::nearest);
+  int n = 0, sx = 0, sy = 0, mx = 0, my = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (disc.row<std::uint8_t>(y)[x]) sx += x, sy += y, ++n;
+  int m = 0;
+  for (int y = 0; y < moved.height(); ++y)
+    for (int x = 0; x < moved.width(); ++x)
+      if (moved.row<std::uint8_t>(y)[x]) mx += x, my += y, ++m;
+  ASSERT_EQ(m, n) << "the object was cut, carved or squeezed";
+  const int dx = (mx - sx) / n, dy = (my - sy) / n;
+  int wrong = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (disc.row<std::uint8_t>(y)[x]) {
+        const int ox = x + dx, oy = y + dy;
+        wrong += ox < 0 || oy < 0 || ox >= r.result->width() || oy >= r.result->height() ||
+                 std::memcmp(pixels.row<std::uint8_t>(y) + 3 * x, r.result->row<std::uint8_t>(oy) + 3 * ox,
+                             3) != 0;
+      }
+  EXPECT_EQ(wrong, 0) << "object pixels not translated by (" << dx << ", " << dy << ")";
+}
