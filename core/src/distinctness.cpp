@@ -16,7 +16,7 @@
 namespace retarget {
 namespace {
 
-constexpr int kMaxDimensions = 16;  // features are padded to this: a fixed-length inner loop
+constexpr int kMaxDimensions = 12;  // features are padded to this: a fixed-length inner loop
 using Feature = std::array<float, kMaxDimensions>;
 
 void check(const Image& photo, const DistinctnessOptions& o) {

@@ -21,7 +21,7 @@ struct DistinctnessOptions {
   // than a few working pixels are specks at any photo size.
   int max_side = 256;
   int patch = 7;        // patch side at the working resolution (odd)
-  int dimensions = 12;  // principal components of the patches' CIELAB values kept for the search
+  int dimensions = 12;  // principal components of the patches' CIELAB values searched (at most 12)
   int stride = 2;       // queries and candidates on a grid of this step
   // Candidates closer than this (fraction of the working image's shorter side) are not copies:
   // they overlap the query or belong to the same thing.
