@@ -5,16 +5,13 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "blob_ring.hpp"
 #include "cv_bridge.hpp"
 #include "retarget/distinctness.hpp"
 #include "retarget/error.hpp"
 
 namespace retarget {
 namespace {
-
-cv::Mat disc(int radius) {
-  return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
-}
 
 void check(const Image& map, const DistinctObjectOptions& o) {
   if (map.empty() || map.channels() != 1 || map.type() != SampleType::f32)
@@ -72,16 +69,10 @@ Image distinct_objects(const Image& map, const DistinctObjectOptions& o, std::ve
     peak /= typical;
     strongest = std::max(strongest, peak);
     if (peak < o.min_peak_ratio) continue;
-    // Distinctness against a ring around the candidate, inside a padded box.
-    const int ring = std::max(3, std::min(box.width, box.height) / 2);
-    const cv::Rect around =
-        (box + cv::Size(2 * ring, 2 * ring) - cv::Point(ring, ring)) & cv::Rect(0, 0, w, h);
-    const cv::Mat blob = labels(around) == i;
-    cv::Mat outer;
-    cv::dilate(blob, outer, disc(ring));
-    outer &= ~blob;
-    const double inside = cv::mean(d(around), blob)[0];
-    const double outside = cv::countNonZero(outer) ? cv::mean(d(around), outer)[0] : 0.0;
+    // Distinctness against a ring around the candidate.
+    const detail::BlobRing br =
+        detail::blob_and_ring(labels, i, box, std::max(3, std::min(box.width, box.height) / 2));
+    const auto [inside, outside] = detail::blob_and_ring_means(d, br);
     if (inside < o.min_ring_contrast * outside) continue;
     kept.push_back({i, peak, box});
   }
@@ -95,7 +86,7 @@ Image distinct_objects(const Image& map, const DistinctObjectOptions& o, std::ve
     const cv::Rect box =
         (c.box + cv::Size(2 * grow, 2 * grow) - cv::Point(grow, grow)) & cv::Rect(0, 0, w, h);
     cv::Mat grown;
-    cv::dilate(labels(box) == c.label, grown, disc(grow));
+    cv::dilate(labels(box) == c.label, grown, detail::disc(grow));
     result(box).setTo(255, grown);
     labels_all(box).setTo(count, grown);
     if (strength) strength->push_back(static_cast<float>(c.peak / strongest));

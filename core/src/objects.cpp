@@ -7,16 +7,13 @@
 #include <opencv2/imgproc.hpp>
 #include <string>
 
+#include "blob_ring.hpp"
 #include "cv_bridge.hpp"
 #include "dominant_colours.hpp"
 #include "retarget/error.hpp"
 
 namespace retarget {
 namespace {
-
-cv::Mat disc(int radius) {
-  return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
-}
 
 // Sets the holes of a binary mask (background not connected to the border).
 void fill_holes(cv::Mat& mask) {
@@ -111,7 +108,7 @@ Image salient_objects(const Image& global_saliency, const Image& photo, const Im
     return out;
   }
   const int join = std::max(1, static_cast<int>(std::lround(o.join_radius * side)));
-  cv::morphologyEx(salient, salient, cv::MORPH_CLOSE, disc(join));
+  cv::morphologyEx(salient, salient, cv::MORPH_CLOSE, detail::disc(join));
   fill_holes(salient);
 
   const Image lab_image = detail::to_lab(photo);  // as_mat only views: the image must outlive it
@@ -132,24 +129,19 @@ Image salient_objects(const Image& global_saliency, const Image& photo, const Im
     const bool spans_width = box.x == 0 && box.x + box.width == w;
     const bool spans_height = box.y == 0 && box.y + box.height == h;
     if (spans_width || spans_height) continue;
-    // Contrast against a ring around the blob, computed inside a padded box.
-    const int ring = std::max(2, std::min(box.width, box.height) / 4);
-    const cv::Rect around =
-        (box + cv::Size(2 * ring, 2 * ring) - cv::Point(ring, ring)) & cv::Rect(0, 0, w, h);
-    const cv::Mat blob = labels(around) == i;
-    cv::Mat outer;
-    cv::dilate(blob, outer, disc(ring));
-    outer &= ~blob;
-    const double inside = cv::mean(s(around), blob)[0];
-    const double outside = cv::countNonZero(outer) ? cv::mean(s(around), outer)[0] : 0.0;
+    // Contrast against a ring around the blob.
+    const detail::BlobRing br =
+        detail::blob_and_ring(labels, i, box, std::max(2, std::min(box.width, box.height) / 4));
+    const cv::Rect& around = br.around;
+    const auto [inside, outside] = detail::blob_and_ring_means(s, br);
     if (inside < o.min_saliency || inside < o.min_contrast * outside) continue;
-    if (is_texture(blob, outer, raw(around), around, tmask, t_labels, t_stats, lab, o)) continue;
+    if (is_texture(br.blob, br.ring, raw(around), around, tmask, t_labels, t_stats, lab, o)) continue;
     if (kept == 65535) break;  // the label type's limit; no photo has that many objects
     ++kept;
     const cv::Rect grown_box =
         (around + cv::Size(2 * grow, 2 * grow) - cv::Point(grow, grow)) & cv::Rect(0, 0, w, h);
     cv::Mat grown;
-    cv::dilate(labels(grown_box) == i, grown, disc(grow));
+    cv::dilate(labels(grown_box) == i, grown, detail::disc(grow));
     result(grown_box).setTo(255, grown);
     labels_all(grown_box).setTo(kept, grown);
     if (strength) strength->push_back(static_cast<float>(inside));

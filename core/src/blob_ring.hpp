@@ -1,0 +1,40 @@
+// Private to core: a connected component and the ring of pixels around it, with which the object
+// detectors ask whether a blob stands out from its surroundings.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <utility>
+
+namespace retarget::detail {
+
+inline cv::Mat disc(int radius) {
+  return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
+}
+
+// The blob and its ring as masks over `around`: the blob's bounding box grown by the ring's width
+// and clipped to the image. Cheap for small blobs in a large image: nothing outside `around`.
+struct BlobRing {
+  cv::Rect around;
+  cv::Mat blob, ring;  // 8-bit masks of around's size
+};
+
+// `labels` is CV_32S (connectedComponents'), `box` the component's bounding box.
+inline BlobRing blob_and_ring(const cv::Mat& labels, int label, const cv::Rect& box, int width) {
+  BlobRing r;
+  r.around = (box + cv::Size(2 * width, 2 * width) - cv::Point(width, width)) &
+             cv::Rect(0, 0, labels.cols, labels.rows);
+  r.blob = labels(r.around) == label;
+  cv::dilate(r.blob, r.ring, disc(width));
+  r.ring &= ~r.blob;
+  return r;
+}
+
+// Mean of `values` over the blob and over its ring (0 for an empty ring).
+inline std::pair<double, double> blob_and_ring_means(const cv::Mat& values, const BlobRing& r) {
+  const double inside = cv::mean(values(r.around), r.blob)[0];
+  const double outside = cv::countNonZero(r.ring) ? cv::mean(values(r.around), r.ring)[0] : 0.0;
+  return {inside, outside};
+}
+
+}  // namespace retarget::detail
