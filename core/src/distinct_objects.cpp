@@ -5,7 +5,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
-#include "blob_ring.hpp"
+#include "components.hpp"
 #include "cv_bridge.hpp"
 #include "retarget/distinctness.hpp"
 #include "retarget/error.hpp"
@@ -61,9 +61,8 @@ Image distinct_objects(const Image& map, const DistinctObjectOptions& o, std::ve
   for (int i = 1; i < n; ++i) {
     const int area = stats.at<int>(i, cv::CC_STAT_AREA);
     if (area < o.min_area * image_area || area > o.max_area * image_area) continue;
-    const cv::Rect box(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
-                       stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
-    if ((box.x == 0 && box.br().x == w) || (box.y == 0 && box.br().y == h)) continue;  // scenery
+    const cv::Rect box = detail::component_box(stats, i);
+    if (detail::spans_image(box, d.size())) continue;
     double peak = 0.0;
     cv::minMaxLoc(d(box), nullptr, &peak, nullptr, nullptr, labels(box) == i);
     peak /= typical;
@@ -83,8 +82,7 @@ Image distinct_objects(const Image& map, const DistinctObjectOptions& o, std::ve
     if (c.peak < o.min_relative_peak * strongest) continue;
     if (count == 65535) break;  // the label type's limit
     ++count;
-    const cv::Rect box =
-        (c.box + cv::Size(2 * grow, 2 * grow) - cv::Point(grow, grow)) & cv::Rect(0, 0, w, h);
+    const cv::Rect box = detail::grown_box(c.box, grow, d.size());
     cv::Mat grown;
     cv::dilate(labels(box) == c.label, grown, detail::disc(grow));
     result(box).setTo(255, grown);

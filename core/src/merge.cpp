@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 #include <string>
 
+#include "components.hpp"
 #include "cv_bridge.hpp"
 #include "retarget/error.hpp"
 
@@ -37,7 +38,7 @@ Image boundary_band(const Image& mask, int radius) {
   Image band(mask.width(), mask.height(), 1, SampleType::u8);
   if (radius == 0) return band;
   // OpenCV's default border values make the outside of the image neutral for both operations.
-  const cv::Mat disc = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
+  const cv::Mat disc = detail::disc(radius);
   cv::Mat grown, shrunk;
   cv::dilate(detail::as_mat(t), grown, disc);
   cv::erode(detail::as_mat(t), shrunk, disc);

@@ -7,7 +7,7 @@
 #include <opencv2/imgproc.hpp>
 #include <string>
 
-#include "blob_ring.hpp"
+#include "components.hpp"
 #include "cv_bridge.hpp"
 #include "dominant_colours.hpp"
 #include "retarget/error.hpp"
@@ -124,11 +124,8 @@ Image salient_objects(const Image& global_saliency, const Image& photo, const Im
   for (int i = 1; i < n; ++i) {
     const int area = stats.at<int>(i, cv::CC_STAT_AREA);
     if (area < o.min_area * image_area || area > o.max_area * image_area) continue;
-    const cv::Rect box(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
-                       stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
-    const bool spans_width = box.x == 0 && box.x + box.width == w;
-    const bool spans_height = box.y == 0 && box.y + box.height == h;
-    if (spans_width || spans_height) continue;
+    const cv::Rect box = detail::component_box(stats, i);
+    if (detail::spans_image(box, s.size())) continue;
     // Contrast against a ring around the blob.
     const detail::BlobRing br =
         detail::blob_and_ring(labels, i, box, std::max(2, std::min(box.width, box.height) / 4));
@@ -138,8 +135,7 @@ Image salient_objects(const Image& global_saliency, const Image& photo, const Im
     if (is_texture(br.blob, br.ring, raw(around), around, tmask, t_labels, t_stats, lab, o)) continue;
     if (kept == 65535) break;  // the label type's limit; no photo has that many objects
     ++kept;
-    const cv::Rect grown_box =
-        (around + cv::Size(2 * grow, 2 * grow) - cv::Point(grow, grow)) & cv::Rect(0, 0, w, h);
+    const cv::Rect grown_box = detail::grown_box(around, grow, s.size());
     cv::Mat grown;
     cv::dilate(labels(grown_box) == i, grown, detail::disc(grow));
     result(grown_box).setTo(255, grown);

@@ -1,4 +1,5 @@
-// Private to core: a connected component and the ring of pixels around it, with which the object
+// Private to core: helpers for connected components and masks. Their boxes, grown and clipped;
+// discs for morphology; and a blob with the ring of pixels around it, with which the object
 // detectors ask whether a blob stands out from its surroundings.
 #pragma once
 
@@ -12,6 +13,23 @@ inline cv::Mat disc(int radius) {
   return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
 }
 
+// The bounding box of component i of cv::connectedComponentsWithStats' `stats`.
+inline cv::Rect component_box(const cv::Mat& stats, int i) {
+  return {stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
+          stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT)};
+}
+
+// Whether a box runs from one side of an image of `size` to the opposite one: scenery (sky, a
+// field, a river) rather than an object.
+inline bool spans_image(const cv::Rect& box, cv::Size size) {
+  return (box.x == 0 && box.br().x == size.width) || (box.y == 0 && box.br().y == size.height);
+}
+
+// `box` grown by `by` pixels on every side, clipped to an image of `size`.
+inline cv::Rect grown_box(const cv::Rect& box, int by, cv::Size size) {
+  return (box + cv::Size(2 * by, 2 * by) - cv::Point(by, by)) & cv::Rect(cv::Point(0, 0), size);
+}
+
 // The blob and its ring as masks over `around`: the blob's bounding box grown by the ring's width
 // and clipped to the image. Cheap for small blobs in a large image: nothing outside `around`.
 struct BlobRing {
@@ -22,8 +40,7 @@ struct BlobRing {
 // `labels` is CV_32S (connectedComponents'), `box` the component's bounding box.
 inline BlobRing blob_and_ring(const cv::Mat& labels, int label, const cv::Rect& box, int width) {
   BlobRing r;
-  r.around = (box + cv::Size(2 * width, 2 * width) - cv::Point(width, width)) &
-             cv::Rect(0, 0, labels.cols, labels.rows);
+  r.around = grown_box(box, width, labels.size());
   r.blob = labels(r.around) == label;
   cv::dilate(r.blob, r.ring, disc(width));
   r.ring &= ~r.blob;
