@@ -7,6 +7,7 @@
 #include <future>
 #include <opencv2/imgproc.hpp>
 
+#include "components.hpp"
 #include "cv_bridge.hpp"
 #include "retarget/error.hpp"
 
@@ -150,15 +151,27 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
   std::vector<int> order(strength.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return strength[a] > strength[b]; });
+  // Each object is looked at inside its bounding box, grown by the pixel pieces_of adds: one scan
+  // of the labels instead of one per object.
   const cv::Mat labels = detail::as_mat(object_labels);
+  std::vector<cv::Rect> boxes(strength.size());
+  for (int y = 0; y < h; ++y) {
+    const std::uint16_t* l = labels.ptr<std::uint16_t>(y);
+    for (int x = 0; x < w; ++x)
+      if (l[x] && static_cast<std::size_t>(l[x]) <= boxes.size()) boxes[l[x] - 1u] |= cv::Rect(x, y, 1, 1);
+  }
   for (int i : order) {
-    const cv::Mat object = labels == i + 1;
-    wm.setTo(255, object);
+    const cv::Rect& b = boxes[static_cast<std::size_t>(i)];
+    if (b.empty()) continue;
+    const cv::Rect box = detail::grown_box(b, 1, labels.size());
+    const cv::Mat object = labels(box) == i + 1;
+    wm(box).setTo(255, object);
     std::vector<Piece> with = pieces;
-    for (const Piece& p : pieces_of(object)) with.push_back(p);
+    for (Piece p : pieces_of(object))
+      with.push_back({p.x0 + box.x, p.x1 + box.x, p.y0 + box.y, p.y1 + box.y});
     if (!pieces_fit(with, m, w, h, tw, th)) continue;
     pieces = std::move(with);
-    r.setTo(255, object);
+    r(box).setTo(255, object);
   }
   return rigid;
 }
@@ -167,9 +180,8 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
 // theirs). The strength orders the objects when not all fit: the salient ones first (what the
 // photo is about; their mean saliency is at least min_saliency), then the distinct ones, the most
 // distinct first.
-void add_distinct_objects(const Image& photo, const PipelineOptions& options, Image& labels,
-                          std::vector<float>& strength, const JobControl& job) {
-  const Image map = patch_distinctness(photo, options.distinctness, job);
+void add_distinct_objects(const Image& map, const PipelineOptions& options, Image& labels,
+                          std::vector<float>& strength) {
   Image distinct;
   std::vector<float> relative;
   distinct_objects(map, options.distinct_objects, &relative, &distinct);
@@ -340,6 +352,7 @@ void Pipeline::set_seed(std::uint64_t seed) {
 
 void Pipeline::set_options(const PipelineOptions& options) {
   options_ = options;
+  distinctness_ = Image();
   invalidate_from(Stage::texture);
   invalidate_from(Stage::smoothing);
 }
@@ -501,7 +514,9 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
         if (options_.keep_objects) {
           Image labels;
           salient_objects(sal.global, small_photo, small_tmask, options_.objects, &object_strength_, &labels);
-          add_distinct_objects(small_photo, options_, labels, object_strength_, job);
+          if (distinctness_.empty())
+            distinctness_ = patch_distinctness(small_photo, options_.distinctness, job);
+          add_distinct_objects(distinctness_, options_, labels, object_strength_);
           object_labels_ = resized(labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
         }
       }

@@ -190,8 +190,11 @@ class Pipeline {
   PipelineResults results_;
   TextureMaps texture_;                 // kept whole for dumps
   Image tmask_edited_;                  // the tmask stage's result: detection and the user's T corrections
-  std::vector<float> object_strength_;  // mean saliency of each object, by label
+  std::vector<float> object_strength_;  // orders the objects for the plan, by label
   Image object_labels_;                 // u16 photo-sized labels of results_.objects
+  // The patch distinctness at the analysis resolution. It depends on the photo and the options
+  // alone, so edits of the masks reuse it; set_options clears it.
+  Image distinctness_;
 };
 
 // ---- Running on a worker thread -------------------------------------------------------------
