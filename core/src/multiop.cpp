@@ -655,13 +655,8 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
     if (!rigid_now.empty()) {
       if (out_w != target_width) scale.keep_columns = kept_columns(rigid_now);
       if (out_h != target_height) scale.keep_rows = kept_columns(transposed(rigid_now));
-      const auto too_wide = [](const std::vector<Span>& spans, int length, int target) {
-        int n = 0;
-        for (const Span& s : spans) n += s.end - s.begin;
-        return n > target || (n == length && target != length);
-      };
-      if (too_wide(scale.keep_columns, out_w, target_width) ||
-          too_wide(scale.keep_rows, out_h, target_height))
+      if (!kept_spans_fit(scale.keep_columns, out_w, target_width) ||
+          !kept_spans_fit(scale.keep_rows, out_h, target_height))
         throw Error(ErrorKind::usage, "the kept regions do not fit in " + std::to_string(target_width) + "x" +
                                           std::to_string(target_height) + ": protect less of the photo");
     }

@@ -93,14 +93,13 @@ std::string check_kept(const std::vector<Span>& spans, int length, int target, c
              ") are not sorted, disjoint, non-empty spans inside 0.." + std::to_string(length);
     at = s.end;
   }
+  if (kept_spans_fit(spans, length, target)) return {};
   const int kept = kept_length(spans);
   if (kept > target)
     return what + " keep " + std::to_string(kept) + " pixels, more than the target's " +
            std::to_string(target);
-  if (kept == length && target != length)
-    return what + " keep the whole axis of " + std::to_string(length) + " but the target is " +
-           std::to_string(target);
-  return {};
+  return what + " keep the whole axis of " + std::to_string(length) + " but the target is " +
+         std::to_string(target);
 }
 
 // Every reason a plan cannot be replayed, as one line; "" when it can.
@@ -334,6 +333,11 @@ Op read_op(const json& j, const std::string& where) {
 }
 
 }  // namespace
+
+bool kept_spans_fit(const std::vector<Span>& spans, int length, int target) {
+  const int kept = kept_length(spans);
+  return kept <= target && (kept != length || target == length);
+}
 
 Image apply_plan(const OpPlan& plan, const Image& image, Resample mode) {
   if (image.width() != plan.source_width || image.height() != plan.source_height)

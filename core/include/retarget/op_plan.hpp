@@ -47,6 +47,10 @@ struct ScaleOp {
   std::vector<Span> keep_columns{}, keep_rows{};
 };
 
+// Whether kept spans along an axis of `length` pixels leave a scale to `target` possible: they
+// are no longer than the target, and they leave something to resample unless the length stays.
+bool kept_spans_fit(const std::vector<Span>& spans, int length, int target);
+
 using Op = std::variant<CropOp, SeamOp, ScaleOp>;
 
 struct OpPlan {
