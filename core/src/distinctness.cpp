@@ -27,16 +27,18 @@ void check(const Image& photo, const DistinctnessOptions& o) {
     throw Error(ErrorKind::usage, "patch_distinctness: an option is out of range");
 }
 
-// Squared distance of q to the nearest of the candidates [begin, end).
-float nearest(const Feature& q, const Feature* begin, const Feature* end) {
+// Squared distances of q to the candidates [begin, end): returns the smallest, and lowers each
+// candidate's own nearest so far (`theirs`, aligned with begin) where q is nearer to it.
+float nearest_both_ways(const Feature& q, const Feature* begin, const Feature* end, float* theirs) {
   float best = std::numeric_limits<float>::infinity();
-  for (const Feature* c = begin; c < end; ++c) {
+  for (const Feature* c = begin; c < end; ++c, ++theirs) {
     float s = 0.0f;
     for (int d = 0; d < kMaxDimensions; ++d) {
       const float diff = q[d] - (*c)[d];
       s += diff * diff;
     }
     best = std::min(best, s);
+    *theirs = std::min(*theirs, s);
   }
   return best;
 }
@@ -85,34 +87,60 @@ Image patch_distinctness(const Image& photo, const DistinctnessOptions& o, const
   }
 
   // Candidates in a grid row closer than the exclusion radius are skipped in one span per row.
+  // Distances are symmetric: each pair is computed once, from its site that comes first in
+  // row-major order, and lowers both sites' nearest. Blocks of interleaved rows (equal shares of
+  // the pairs) keep minima of their own, merged at the end.
   const double radius = o.exclusion * std::min(w, h);
-  cv::Mat grid(gh, gw, CV_32F);
-  const float norm = 1.0f / static_cast<float>(o.patch * o.patch);
-  cv::parallel_for_(cv::Range(0, gh), [&](const cv::Range& rows) {
-    for (int gy = rows.start; gy < rows.end; ++gy) {
-      if (job.stop_requested()) return;  // rethrown as Error(cancelled) below
-      for (int gx = 0; gx < gw; ++gx) {
-        const Feature& q = features[static_cast<std::size_t>(gy * gw + gx)];
-        float best = std::numeric_limits<float>::infinity();
-        for (int cy = 0; cy < gh; ++cy) {
-          const Feature* row = features.data() + static_cast<std::size_t>(cy) * gw;
-          const double dy = static_cast<double>(cy - gy) * o.stride;
-          if (std::abs(dy) >= radius) {
-            best = std::min(best, nearest(q, row, row + gw));
-            continue;
+  constexpr float kNone = std::numeric_limits<float>::infinity();
+  const int blocks = std::min(gh, 2 * std::max(1, cv::getNumThreads()));
+  std::vector<std::vector<float>> nearest(static_cast<std::size_t>(blocks),
+                                          std::vector<float>(static_cast<std::size_t>(n), kNone));
+  cv::parallel_for_(cv::Range(0, blocks), [&](const cv::Range& range) {
+    for (int b = range.start; b < range.end; ++b) {
+      float* best = nearest[static_cast<std::size_t>(b)].data();
+      for (int gy = b; gy < gh; gy += blocks) {
+        if (job.stop_requested()) return;  // rethrown as Error(cancelled) below
+        for (int gx = 0; gx < gw; ++gx) {
+          const std::size_t i = static_cast<std::size_t>(gy) * gw + gx;
+          const Feature& q = features[i];
+          float mine = kNone;
+          for (int cy = gy; cy < gh; ++cy) {
+            const std::size_t first = static_cast<std::size_t>(cy) * gw;
+            const Feature* row = features.data() + first;
+            float* theirs = best + first;
+            const double dy = static_cast<double>(cy - gy) * o.stride;
+            if (dy >= radius) {
+              mine = std::min(mine, nearest_both_ways(q, row, row + gw, theirs));
+              continue;
+            }
+            const double half = std::sqrt(radius * radius - dy * dy) / o.stride;  // in grid steps
+            const int lo = gx - static_cast<int>(std::ceil(half)) + 1;            // first excluded
+            const int hi = gx + static_cast<int>(std::ceil(half));                // first after them
+            // In the query's own row only the later sites: the earlier ones paired with it already.
+            if (cy > gy && lo > 0)
+              mine = std::min(mine, nearest_both_ways(q, row, row + std::min(lo, gw), theirs));
+            if (hi < gw) {
+              const int from = std::max(hi, 0);
+              mine = std::min(mine, nearest_both_ways(q, row + from, row + gw, theirs + from));
+            }
           }
-          const double half = std::sqrt(radius * radius - dy * dy) / o.stride;  // in grid steps
-          const int lo = gx - static_cast<int>(std::ceil(half)) + 1;            // first excluded
-          const int hi = gx + static_cast<int>(std::ceil(half));                // first after them
-          if (lo > 0) best = std::min(best, nearest(q, row, row + std::min(lo, gw)));
-          if (hi < gw) best = std::min(best, nearest(q, row + std::max(hi, 0), row + gw));
+          best[i] = std::min(best[i], mine);
         }
-        // A photo too small for any candidate outside the disc has nothing distinct in it.
-        grid.at<float>(gy, gx) = std::isfinite(best) ? std::sqrt(best * norm) : 0.0f;
       }
     }
   });
   job.check_cancel();
+
+  cv::Mat grid(gh, gw, CV_32F);
+  const float norm = 1.0f / static_cast<float>(o.patch * o.patch);
+  for (int gy = 0; gy < gh; ++gy)
+    for (int gx = 0; gx < gw; ++gx) {
+      const std::size_t i = static_cast<std::size_t>(gy) * gw + gx;
+      float d2 = kNone;
+      for (const std::vector<float>& block : nearest) d2 = std::min(d2, block[i]);
+      // A photo too small for any candidate outside the disc has nothing distinct in it.
+      grid.at<float>(gy, gx) = std::isfinite(d2) ? std::sqrt(d2 * norm) : 0.0f;
+    }
 
   Image out(photo.width(), photo.height(), 1, SampleType::f32);
   cv::Mat full = detail::as_mat(out);
