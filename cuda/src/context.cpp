@@ -505,7 +505,7 @@ Status Context::Impl::search(const SearchDesc& d, Match* matches, const std::sto
   // Tensor-core tiles of 128 sites whose windows are close, and each tile's union window. (Even
   // the sparse union of a refinement level's local windows is ranked faster by the tensor cores
   // than the exact kernel searches the windows themselves: its bit-exact arithmetic runs at about
-  // 1/180 of their rate, measured on an H100; see cuda/NOTES.md.)
+  // 1/200 of their rate; see cuda/DESIGN.md.)
   const int tiles = static_cast<int>((tc_ids.size() + kTileM - 1) / kTileM);
   const int slots = tiles * kTileM;
   int splits = 1;

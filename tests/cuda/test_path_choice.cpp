@@ -1,6 +1,6 @@
 // Which M-step path each kind of device gets (cuda/src/path_choice.hpp), checked on the CPU from
 // the devices' limits, since this project can run only on Hopper: the tensor-core tiles need
-// compute capability 8.0+ and 108–210 KB of shared memory per block (cuda/NOTES.md), which every
+// compute capability 8.0+ and 108–210 KB of shared memory per block (cuda/DESIGN.md), which every
 // patch size finds on Hopper's 227 KB and none on the 99 KB of Ampere and Ada consumer cards.
 // Those devices run the exact kernel alone, and `auto` then takes the CPU (backend.cpp).
 #include <gtest/gtest.h>
@@ -27,8 +27,12 @@ bool tensor(const DeviceLimits& d, int patch, SearchPath path, std::string* why 
             bool* f16 = nullptr) {
   bool half = false;
   const bool tc = tensor_path_for(d, patch, path, half, why);
-  if (!tc || path == SearchPath::tensor_tf32) EXPECT_FALSE(half) << "patch " << patch;
-  if (tc && path == SearchPath::tensor_f16) EXPECT_TRUE(half) << "patch " << patch;
+  if (!tc || path == SearchPath::tensor_tf32) {
+    EXPECT_FALSE(half) << "patch " << patch;
+  }
+  if (tc && path == SearchPath::tensor_f16) {
+    EXPECT_TRUE(half) << "patch " << patch;
+  }
   if (f16) *f16 = half;
   return tc;
 }

@@ -30,7 +30,7 @@ struct BackendOptions {
   // Levels that this device could search only with the exact CUDA-core kernel (no tensor-core
   // path for the patch size: compute capability below 8.0, or tiles larger than the shared memory
   // of Ampere and Ada consumer cards) run on the CPU reference instead, whose pruned exact search
-  // is several times faster than that brute force (cuda/NOTES.md). backend_factory sets it for
+  // is several times faster than that brute force (cuda/DESIGN.md). backend_factory sets it for
   // `auto`; an explicit `cuda` keeps every level on the device.
   bool cpu_without_tensor_path = false;
 };
