@@ -1,6 +1,6 @@
-// Texture saliency of the T-region (paper 3.3: eq. U_i, H_i, S_i and the refinement S~_i), the
-// combination with the global saliency into one significance map, and the whole stage in one
-// call sharing the super-pixels and Gabor responses.
+// Texture saliency of the T-region (paper 3.3: U_i of Eq. 2, the unnumbered H_i and S_i, and the refinement
+// S~_i), the combination with the global saliency into one significance map, and the whole stage in one call
+// sharing the super-pixels and Gabor responses.
 #include "retarget/saliency.hpp"
 
 #include <algorithm>
@@ -115,7 +115,7 @@ void normalize_columns(std::vector<float>& rows, int dims, const std::vector<int
   }
 }
 
-// Patch saliency S_i = U_i * H_i at one scale, normalized to max 1 (eq. U_i, H_i, S_i).
+// Patch saliency S_i = U_i * H_i at one scale, normalized to max 1 (U_i of Eq. 2, H_i, S_i).
 std::vector<double> patch_saliency(const PatchStats& st, const PatchFeatures& g,
                                    const TextureSaliencyOptions& o) {
   const int n = st.n;

@@ -1,5 +1,5 @@
 // Content-aware synthesis (paper 3.5): input checks, the pyramid, and the EM loop of Kwatra et al.
-// 2005 with the metric equ:nmetric, shared by every backend. The backend does the M-step search and
+// 2005 with the metric of Eq. 3, shared by every backend. The backend does the M-step search and
 // the E-step average; everything that decides what is searched (sites, windows, counts, weights)
 // and everything that is reported (energies, displacements) is computed here, once. Photos larger
 // than exhaustive_max_side get refinement levels with local windows on top of the paper's pyramid,
@@ -298,13 +298,13 @@ SearchWindow window_around(const SearchWindow& full, int mx, int my, float f, in
 }
 
 // The centres within `radius` of the match (both axes) that lie in the site's full window; the
-// match itself always does, so the M-step of a refinement level never raises equ:energy.
+// match itself always does, so the M-step of a refinement level never raises the energy (Eq. 4).
 SearchWindow window_local(const SearchWindow& full, int mx, int my, int radius) {
   return {std::max(full.x0, mx - radius), std::max(full.y0, my - radius), std::min(full.x1, mx + radius),
           std::min(full.y1, my + radius)};
 }
 
-// M(Z_p; Z_q) / μ of equ:nmetric for the current output, in double: the energy every backend
+// M(Z_p; Z_q) / μ of Eq. 3 for the current output, in double: the energy every backend
 // reports, computed by this one piece of code.
 double site_distance(const Level& lv, const Image& out, const PatchSite& s, std::int32_t q, float omega) {
   const int qx = q % lv.ew, qy = q / lv.ew;
@@ -608,7 +608,7 @@ SynthesisResult synthesize(const SynthesisInput& input, const SynthesisOptions& 
         }
         // The M-step, group after group. t_q = how many sites use exemplar patch q now; a site's
         // own current use is not counted against it (else every used patch would be abandoned
-        // at the next step). μ_p, the weight of site p in equ:energy and in the E-step, is the
+        // at the next step). μ_p, the weight of site p in the energy (Eq. 4) and in the E-step, is the
         // penalty it searched under; start_weight the same penalty for its previous match.
         std::fill(counts.begin(), counts.end(), 0);
         for (std::size_t i = 0; i < ns; ++i)
@@ -661,7 +661,7 @@ SynthesisResult synthesize(const SynthesisInput& input, const SynthesisOptions& 
         job.check_cancel();
         backend.vote(vote_request(matches), job);
 
-        // equ:energy after the E-step, and the previous state under the same penalties.
+        // the energy (Eq. 4) after the E-step, and the previous state under the same penalties.
         job.check_cancel();
         const auto [energy, start, displacement] =
             sum_over_sites<3>(ns, [&](std::size_t first, std::size_t last) {

@@ -1,5 +1,5 @@
 // The CPU reference backend of the synthesis: the exact brute-force nearest-neighbour search of
-// the M-step (equ:nmetric over the whole search window) and the weighted E-step average, on
+// the M-step (Eq. 3 over the whole search window) and the weighted E-step average, on
 // std::threads.
 //
 // Exact, yet far from visiting every candidate in full. For one site the search keeps the best

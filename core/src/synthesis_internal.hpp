@@ -1,5 +1,5 @@
 // Private to core: pieces of the synthesis shared by the orchestration (synthesis.cpp) and the CPU
-// backend (synthesis_cpu.cpp): the spatial term of equ:nmetric and a small deterministic
+// backend (synthesis_cpu.cpp): the spatial term of Eq. 3 and a small deterministic
 // parallel-for.
 #pragma once
 
@@ -14,7 +14,7 @@
 
 namespace retarget::detail {
 
-// Σ over the site's part of ‖x_p' − x_q'‖² (equ:nmetric's spatial term, before ω) for an exemplar
+// Σ over the site's part of ‖x_p' − x_q'‖² (Eq. 3's spatial term, before ω) for an exemplar
 // patch centred at normalized coordinate (qx, qy); see PatchSite.
 inline float spatial_term(const PatchSite& s, float qx, float qy) {
   const float dx = qx - s.cx, dy = qy - s.cy;

@@ -227,7 +227,7 @@ Image rtv_reliability(const Image& image, float sigma, float eps, float contrast
       }
     }
     // Windowed total variation D = g_sigma * |dS| and windowed inherent variation
-    // L = |g_sigma * dS| (Xu 2012, eqs. 2-3, as used in the paper's eq. equ:tex_r).
+    // L = |g_sigma * dS| (Xu 2012, eqs. 2-3, as used in the paper's Eq. 1).
     for (cv::Mat* m : {&gx, &gy, &ax, &ay}) cv::GaussianBlur(*m, *m, ksize, sigma, sigma, cv::BORDER_REFLECT);
     if (colours == 1) {
       gx = cv::abs(gx);  // in place: the result has gx's size and type
@@ -257,7 +257,7 @@ Image rtv_reliability(const Image& image, float sigma, float eps, float contrast
                 *ly = Ly.ptr<float>(y);
     float* out = r.row<float>(y);
     for (int x = 0; x < w; ++x) {
-      // R = Dx/(Lx+eps) + Dy/(Ly+eps)   (paper eq. equ:tex_r)
+      // R = Dx/(Lx+eps) + Dy/(Ly+eps)   (paper, Eq. 1)
       float v = dx[x] / (lx[x] + eps) + dy[x] / (ly[x] + eps);
       if (contrast_floor > 0.0f) {
         // ours: R is contrast-invariant, so sensor noise and JPEG grain in a clear sky

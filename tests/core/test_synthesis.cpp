@@ -133,7 +133,7 @@ SynthesisOptions fixed_iterations(int n) {
 
 TEST(Synthesis, EnergyNeverRisesAcrossIterationsWithoutPenalty) {
   // β = 0: the counts play no part, the M-step (window always holds the previous match) and the
-  // μ-free E-step are exact minimizers, so equ:energy is non-increasing within each level.
+  // μ-free E-step are exact minimizers, so the energy (Eq. 4) is non-increasing within each level.
   const Image ex = blob_texture(96, 64, 3);
   const SynthesisInput in = scaled_input(ex, {}, 64, 64);
   SynthesisOptions o = fixed_iterations(6);
@@ -340,7 +340,7 @@ TEST(Synthesis, CancellationReturnsWithin100ms) {
 
 TEST(Synthesis, OmegaPullsMatchesTowardsTheBackwardMap) {
   // Mean |x_q − x_p| of the final matches at each level, for one ω used at every level: the
-  // spatial term of equ:nmetric ties matches to their BackwardMap coordinate as ω grows.
+  // spatial term of Eq. 3 ties matches to their BackwardMap coordinate as ω grows.
   const Image ex = blob_texture(192, 128, 11);
   const SynthesisInput in = scaled_input(ex, {}, 96, 128);
   auto cpu = make_cpu_backend(2);

@@ -1,4 +1,4 @@
-// Merge of T- and NT-regions (paper 3.6, DESIGN.md stage 6): the synthesized T-region and the kept
+// Merge of T- and NT-regions (paper 3.6, docs/ARCHITECTURE.md stage 8): the synthesized T-region and the kept
 // NT-region meet along a seam that the synthesis may have broken. The merge grows that boundary
 // 4 px inward and outward into a band and re-synthesizes the band alone, with the whole original
 // photo as exemplar, so that patches straddling the boundary are copied from places where T and NT
@@ -30,7 +30,7 @@ struct MergeInput {
 // refinement levels bring it up to the full resolution with 4 iterations in ±64 px windows (wide:
 // a thin band has few sites). Where the band vanishes at the working resolution, the refinement
 // windows start at the BackwardMap coordinate. Measured on a 2048x1536 photo to half width (18355
-// band sites, 2-core CPU): exhaustive at full resolution 14.4 s, final equ:energy 448; this rule
+// band sites, 2-core CPU): exhaustive at full resolution 14.4 s, final energy (Eq. 4) 448; this rule
 // 3.7 s, 502 (±8 px, 2 iterations: 2.2 s, 692).
 SynthesisOptions band_synthesis_options();
 

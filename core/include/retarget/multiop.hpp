@@ -1,4 +1,4 @@
-// F-MultiOp (Dong, Bao, Zhang, Paul, JCST 2012; DESIGN.md stage 4): chooses how much of a resize
+// F-MultiOp (Dong, Bao, Zhang, Paul, JCST 2012; docs/ARCHITECTURE.md stage 5): chooses how much of a resize
 // each operator (crop, seam carving, homogeneous scaling) takes by minimizing a cost that mixes the
 // significance the operators remove or distort and the change of the dominant colours, and
 // returns the chosen sequence as an OpPlan.

@@ -1,4 +1,4 @@
-// Significance from saliency (paper 3.3, DESIGN.md stage 2): the texture saliency of the T-region
+// Significance from saliency (paper 3.3, docs/ARCHITECTURE.md stage 3): the texture saliency of the T-region
 // (Gabor + colour uniqueness with a centre prior on super-pixels at three scales, refined per
 // pixel), its combination with the global saliency of the NT-region into one significance map,
 // and the whole stage in one call that computes the shared super-pixels and Gabor responses once.
@@ -56,16 +56,16 @@ struct TextureSaliencyOptions {
 //    T-pixels only and normalized to [0,1] per dimension (min-max over the scale's T
 //    super-pixels; a colour dimension spanning under 10 CIELAB units is not stretched, so the
 //    chroma noise of a grey texture does not become a feature).
-//  - Uniqueness (eq. U_i): U_i = t_i * sum_j w(A_j) exp(-D_s(A_i,A_j) / sigma_s^2) *
+//  - Uniqueness (Eq. 2): U_i = t_i * sum_j w(A_j) exp(-D_s(A_i,A_j) / sigma_s^2) *
 //    (||C_i - C_j||^2 + ||G_i - G_j||^2), j over the super-pixels with T-pixels, w(A_j) their
 //    T-pixel count, t_i the T fraction of A_i, D_s the squared distance of the T-pixel centroids
 //    in [0,1] coordinates. The printed equation has w(A_i) inside the sum over j, which would only
 //    scale U_i by the size of A_i; we keep the two roles the text gives it, "patches with more
 //    T-pixels contribute higher weights" (w(A_j)) and a patch straddling the T-region counting
 //    by its texture part (t_i).
-//  - Centre prior (eq. H_i): mean over the T-pixels of A_i of exp(-lambda ||x_j - x_c||^2), x in
+//  - Centre prior (H_i, unnumbered): mean over the T-pixels of A_i of exp(-lambda ||x_j - x_c||^2), x in
 //    [0,1] per axis; S_i = U_i H_i, normalized to max 1 per scale; the scales are averaged.
-//  - Refinement (eq. S~_i): every T-pixel i becomes the normalized Gaussian-weighted mean of the
+//  - Refinement (S~_i, unnumbered): every T-pixel i becomes the normalized Gaussian-weighted mean of the
 //    coarse saliency S_j of the finest-scale super-pixels j around it (its own, its neighbours and
 //    theirs), exp(-(||c_i - c_j||^2 + ||g_i - g_j||^2 + ||x_i - x_j||^2) / (2 sigma)), sigma = 30,
 //    as in the element-to-pixel up-sampling of Perazzi et al. that the paper cites. Units (ours,

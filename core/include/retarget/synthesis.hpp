@@ -1,6 +1,6 @@
-// Content-aware synthesis of the T-regions (paper 3.5, DESIGN.md stage 5): re-synthesizes the
+// Content-aware synthesis of the T-regions (paper 3.5, docs/ARCHITECTURE.md stage 7): re-synthesizes the
 // texture part of the F-MultiOp result from the original's T-region with the neighbourhood metric
-// equ:nmetric (colour + ω·spatial term, times the reuse penalty μ), minimizing equ:energy by the EM
+// Eq. 3 (colour + ω·spatial term, times the reuse penalty μ), minimizing the energy (Eq. 4) by the EM
 // iterations of Kwatra et al. 2005 on a 3-level pyramid. Photos larger than the paper's ~500 px run
 // that pyramid on a working resolution and refine it level by level with local searches up to the
 // full resolution (SynthesisOptions::exhaustive_max_side).
@@ -53,7 +53,7 @@ struct SynthesisInput {
 // from the coarsest level (0) to the finest (levels-1) and must hold `levels` entries.
 struct SynthesisOptions {
   int levels = 3;                                   // pyramid levels, each half the size of the next
-  std::vector<float> omega = {0.65f, 0.25f, 0.1f};  // ω of equ:nmetric per level
+  std::vector<float> omega = {0.65f, 0.25f, 0.1f};  // ω of Eq. 3 per level
   float beta = 10.0f;                               // β of the reuse penalty μ_q = 1 + β·t_q
   // Patch side (odd). Not stated in the paper; 7x7 is Kwatra's usual finest neighbourhood and is
   // large enough at the coarsest level (about 1/8 of the photo's side) to carry texel structure.
@@ -107,11 +107,11 @@ struct SynthesisOptions {
   int exhaustive_max_side = 512;
   // At 2x the resolution below, an upsampled match is about a pixel off; a few pixels of slack let
   // each refinement level correct it. 17x17 candidates per site: on a 2048-px photo to half width
-  // the finest level's equ:energy ends 5 % below radius 6's at the same CPU time (the exact
+  // the finest level's energy (Eq. 4) ends 5 % below radius 6's at the same CPU time (the exact
   // search's bounds prune most of the window); 16 lowers it 9 % more for 1.5x the time.
   int refine_iterations = 2;
   int refine_radius = 8;
-  // ω of equ:nmetric at the refinement levels; negative: the finest level's (omega.back()).
+  // ω of Eq. 3 at the refinement levels; negative: the finest level's (omega.back()).
   float refine_omega = -1.0f;
 };
 
@@ -126,7 +126,7 @@ struct LevelReport {
   // Per iteration k, all three scored with the penalty μ_p each site searched under (see
   // synthesize()): start_energy[k] = the previous output and matches (NaN for k = 0);
   // search_energy[k] = the new matches against the previous output (after the M-step);
-  // energy[k] = equ:energy Σ_p μ_p·M(Z_p; Z_q(p)) after the E-step. start >= search >= energy
+  // energy[k] = Eq. 4's Σ_p μ_p·M(Z_p; Z_q(p)) after the E-step. start >= search >= energy
   // always holds (up to float rounding, relative 1e-6); with β = 0, μ ≡ 1 and energy[] never rises
   // within a level.
   std::vector<double> energy;
@@ -162,7 +162,7 @@ using PreviewSink = std::function<void(const Preview&)>;  // called on the worke
 
 // One output patch of a level ("site"): centred at (x, y); the part inside the output spans the
 // offsets dx in [x0, x1], dy in [y0, y1] (-r..r, clipped at the image border; n = its pixel count).
-// The spatial term of equ:nmetric against an exemplar patch centred at q,
+// The spatial term of Eq. 3 against an exemplar patch centred at q,
 //   Σ_{d in part} ‖x_p(p+d) − x_e(q+d)‖² = n·‖x_e(q) − (cx, cy)‖² + spread,
 // is exact because exemplar coordinates are affine in the pixel index: (cx, cy) is the mean over the
 // part of x_p(p+d) − d·step and `spread` the sum of squared deviations from that mean.
@@ -180,7 +180,7 @@ struct SearchWindow {
 
 struct Match {
   std::int32_t index = -1;  // exemplar centre y*width + x
-  float cost = 0.0f;        // μ·M(Z_p; Z_q) of equ:nmetric against the output searched
+  float cost = 0.0f;        // μ·M(Z_p; Z_q) of Eq. 3 against the output searched
 };
 
 // The exemplar of one level, handed to the backend once per level.
@@ -197,7 +197,7 @@ struct ExemplarLevel {
 //   μ_pq = 1 + β·max(0, counts[q] − [q == previous[p]])
 // (a site's own previous use does not count against it), over valid candidates; ties go to the
 // smaller index. If no candidate in the window is valid, invalid ones are used. The previous
-// match, when given, must lie in the window, so the M-step never raises equ:energy.
+// match, when given, must lie in the window, so the M-step never raises the energy (Eq. 4).
 struct SearchRequest {
   ImageView output;  // RGB f32, the current estimate of the level
   std::span<const PatchSite> sites;
@@ -210,7 +210,7 @@ struct SearchRequest {
 
 // The E-step: every output pixel with a nonzero mask becomes the weighted average of the
 // exemplar pixels that the matched patches covering it put there (weight μ_p per site, which makes
-// it the exact minimizer of equ:energy for fixed matches). `site_grid` maps grid cell (x/spacing,
+// it the exact minimizer of the energy (Eq. 4) for fixed matches). `site_grid` maps grid cell (x/spacing,
 // y/spacing) to its site index or -1; the sum runs over the grid cells in row-major order, so the
 // result does not depend on how the work is split.
 struct VoteRequest {
@@ -277,7 +277,7 @@ std::unique_ptr<SynthesisBackend> make_cpu_backend(int threads = 0);
 //           q^0 being the upsampled matches of the level below.
 //   E-step: O^k = the μ_p-weighted average of the matched patches, T' pixels only.
 // Monotonicity, precisely: with each site's penalty held at the value it searched under, neither
-// step raises E = Σ_p μ_p·M(Z_p; Z_q(p)) (equ:energy): the M-step because each site's previous
+// step raises E = Σ_p μ_p·M(Z_p; Z_q(p)) (Eq. 4): the M-step because each site's previous
 // match lies in its domain, the E-step because it is the exact minimizer for fixed matches. Hence
 // LevelReport::start_energy[k] >= search_energy[k] >= energy[k]; with β = 0 energy[] never rises
 // within a level.

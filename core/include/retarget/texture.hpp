@@ -19,7 +19,7 @@ struct TextureOptions {
   // Working resolution: the photo is reduced (area averaging) so its long side is at most this.
   int analysis_max_side = 1024;
 
-  // Reliability R (paper eq. equ:tex_r, after Xu et al. 2012).
+  // Reliability R (paper, Eq. 1, after Xu et al. 2012).
   float sigma = 3.0f;     // Gaussian window of the windowed variations D and L, analysis pixels
   float epsilon = 1e-5f;  // epsilon of R, also the convergence tolerance of the threshold
   float alpha = 0.5f;     // weight of the T side in the iterative threshold
@@ -106,7 +106,7 @@ struct TextureMaps {
 TextureMaps detect_texture(const Image& photo, const TextureOptions& options = {},
                            const JobControl& job = {});
 
-// Per-pixel reliability R (paper eq. equ:tex_r): R = Dx/(Lx+eps) + Dy/(Ly+eps), where
+// Per-pixel reliability R (paper, Eq. 1): R = Dx/(Lx+eps) + Dy/(Ly+eps), where
 // D = G_sigma * |dS| (windowed total variation) and L = |G_sigma * dS| (windowed inherent
 // variation) with forward differences dS. `image`: f32, 1 channel (luminance), or 3/4 channels, in
 // which case D and L are summed over the colour channels. With contrast_floor > 0, R is gated as
