@@ -59,9 +59,16 @@ struct Pools {
 };
 
 // A grow-only device buffer. Growing frees the old block first, stream-ordered, so work queued
-// earlier that still reads it is unaffected.
+// earlier that still reads it is unaffected. The destructor frees what is left (cudaFree also
+// takes stream-ordered allocations; the context has waited for its stream by then).
 class DeviceBuffer {
  public:
+  DeviceBuffer() = default;
+  DeviceBuffer(const DeviceBuffer&) = delete;
+  DeviceBuffer& operator=(const DeviceBuffer&) = delete;
+  ~DeviceBuffer() {
+    if (ptr_) cudaFree(ptr_);
+  }
   Status reserve(std::size_t bytes, cudaStream_t stream, Pools& pools) {
     if (bytes <= cap_) return {};
     release(stream, pools);
@@ -103,6 +110,10 @@ class DeviceBuffer {
 // grow it when no copy from or into it is in flight (at the start of a call, after the last wait).
 class HostBuffer {
  public:
+  HostBuffer() = default;
+  HostBuffer(const HostBuffer&) = delete;
+  HostBuffer& operator=(const HostBuffer&) = delete;
+  ~HostBuffer() { release(); }
   Status reserve(std::size_t bytes) {
     if (bytes <= cap_) return {};
     release();
@@ -192,16 +203,8 @@ struct Context::Impl {
   DeviceBuffer d_vsites, d_grid, d_mask;
   HostBuffer h_vsites, h_grid, h_mask;
 
+  // The buffers free themselves after this body, once nothing on the stream can read them.
   ~Impl() {
-    if (stream) cudaStreamSynchronize(stream);
-    for (DeviceBuffer* b :
-         {&d_rgb, &d_ex4,      &d_exb,     &d_exh0,   &d_exh1,  &d_cand,  &d_valid,      &d_xs,   &d_ys,
-          &d_out, &d_counts,   &d_queries, &d_best,   &d_match, &d_items, &d_slot_query, &d_bbox, &d_feat,
-          &d_na,  &d_slot_win, &d_part,    &d_vsites, &d_grid,  &d_mask,  &zero_flag})
-      b->release(stream, pools);
-    for (HostBuffer* b : {&h_stage, &h_out, &h_counts, &h_queries, &h_match, &h_items, &h_slot_query, &h_bbox,
-                          &h_vsites, &h_grid, &h_mask})
-      b->release();
     if (stream) cudaStreamSynchronize(stream);
     if (stop_host) cudaFreeHost(const_cast<int*>(stop_host));
     if (ev0) cudaEventDestroy(ev0);
