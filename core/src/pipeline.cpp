@@ -195,6 +195,24 @@ void add_distinct_objects(const Image& map, const PipelineOptions& options, Imag
   }
 }
 
+// The thin structures join the other objects where they are not one already. When not all
+// objects fit, they come after the salient objects (what the photo is about) and before the
+// distinct ones (whose strength is below 0.999 min_saliency): a pole or a stem costs few columns.
+void add_thin_structures(const Image& photo, const PipelineOptions& options, Image& labels,
+                         std::vector<float>& strength) {
+  std::vector<float> relative;
+  Image found_labels;
+  thin_structures(photo, options.thin_structures, &relative, &found_labels);
+  const cv::Mat found = detail::as_mat(found_labels);
+  cv::Mat all = detail::as_mat(labels);
+  for (std::size_t i = 0; i < relative.size() && strength.size() < 65535; ++i) {
+    const cv::Mat own = (found == static_cast<int>(i + 1)) & (all == 0);
+    if (cv::countNonZero(own) == 0) continue;
+    strength.push_back(options.objects.min_saliency * (0.999f + 0.0009f * relative[i]));
+    all.setTo(static_cast<int>(strength.size()), own);
+  }
+}
+
 std::shared_ptr<const Image> share(Image img) {
   return std::make_shared<const Image>(std::move(img));
 }
@@ -517,6 +535,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
           if (distinctness_.empty())
             distinctness_ = patch_distinctness(small_photo, options_.distinctness, job);
           add_distinct_objects(distinctness_, options_, labels, object_strength_);
+          add_thin_structures(small_photo, options_, labels, object_strength_);
           object_labels_ = resized(labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
         }
       }
@@ -595,6 +614,15 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       break;
     }
     case Stage::synthesis: {
+      // Objects and protected pixels may take the whole T-region: nothing is left to synthesize,
+      // and the result is the plan's.
+      if (cv::countNonZero(detail::as_mat(*results_.tmask)) == 0) {
+        results_.note = "no texture left to synthesize: the result is the operator plan's";
+        results_.before_merge.reset();
+        results_.levels.clear();
+        results_.synthesis.reset();
+        break;
+      }
       SynthesisBackend& backend = backend_instance();
       results_.note = backend_note_;
       SynthesisInput in{
@@ -617,6 +645,10 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       break;
     }
     case Stage::merge: {
+      if (!results_.synthesis) {
+        results_.result = results_.initial;
+        break;
+      }
       // Under the whole-image rule every pixel was synthesized, so there is no seam between
       // synthesized and kept pixels for the merge (paper 3.6) to hide.
       if (results_.synthesis && results_.synthesis->whole_image) {

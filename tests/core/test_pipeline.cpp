@@ -248,3 +248,25 @@ TEST(Pipeline, ErrorBesideTheSmoothingKeepsNothingHalfDone) {
   ASSERT_TRUE(p.results().smoothed);
   EXPECT_EQ(p.results().result->width(), 110);
 }
+
+// A T-region entirely protected leaves nothing to synthesize: the result is the operator plan's,
+// with a note, rather than an error.
+TEST(Pipeline, NothingLeftToSynthesizeGivesThePlansResult) {
+  Pipeline p(small_sample());
+  retarget::PipelineEdits edits;
+  edits.tmask = retarget::Image(160, 90, 1, retarget::SampleType::u8);
+  edits.protect = retarget::Image(160, 90, 1, retarget::SampleType::u8);
+  for (int y = 30; y < 60; ++y)
+    for (int x = 60; x < 90; ++x)
+      edits.tmask.row<std::uint8_t>(y)[x] = edits.protect.row<std::uint8_t>(y)[x] = 255;
+  p.set_edits(std::move(edits));
+  p.set_method(ResizeMethod::synthesis);
+  p.set_target(110, 90);
+  p.run({});
+  const auto& r = p.results();
+  ASSERT_TRUE(r.result && r.initial);
+  EXPECT_FALSE(r.synthesis);
+  EXPECT_EQ(r.result, r.initial);
+  EXPECT_EQ(r.result->width(), 110);
+  EXPECT_NE(r.note.find("no texture left"), std::string::npos) << r.note;
+}

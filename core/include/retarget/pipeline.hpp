@@ -49,6 +49,7 @@
 #include "retarget/strokes.hpp"
 #include "retarget/synthesis.hpp"
 #include "retarget/texture.hpp"
+#include "retarget/thin_structures.hpp"
 
 namespace retarget {
 
@@ -74,6 +75,8 @@ struct PipelineOptions {
   // Objects the saliency misses (inside textures, near the sides): distinct patches.
   DistinctnessOptions distinctness;
   DistinctObjectOptions distinct_objects;
+  // Poles, stems, tripod legs: too thin for either object detector.
+  ThinStructureOptions thin_structures;
   bool keep_objects = true;  // false: no object detection (only protected pixels are kept whole)
   // The smoothed photo only guides the plan, whose search runs on a 256-px copy anyway: above
   // 1024 px a reduced copy is smoothed (1.2 s -> 0.3 s at 2048 px on 2 cores).
