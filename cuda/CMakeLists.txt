@@ -29,11 +29,12 @@ set(RETARGET_CORE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../core)
 set(RETARGET_CUDA_TEST_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../tests/cuda)
 
 if(NOT TARGET retarget_core)
-  # Standalone: core's synthesis without OpenCV. synthesis.cpp's two cv::resize calls are served
+  # Standalone: core's synthesis without OpenCV. synthesis_steps.cpp's cv::resize calls are served
   # by a test-only stand-in (tests/cuda/support); the library itself needs only the CPU reference.
   add_library(retarget_core_synthesis STATIC ${RETARGET_CORE_DIR}/src/image.cpp
                                              ${RETARGET_CORE_DIR}/src/synthesis_cpu.cpp
-                                             ${RETARGET_CORE_DIR}/src/synthesis.cpp)
+                                             ${RETARGET_CORE_DIR}/src/synthesis.cpp
+                                             ${RETARGET_CORE_DIR}/src/synthesis_steps.cpp)
   target_include_directories(retarget_core_synthesis PUBLIC ${RETARGET_CORE_DIR}/include
                                                      PRIVATE ${RETARGET_CORE_DIR}/src)
   target_include_directories(retarget_core_synthesis SYSTEM PRIVATE ${RETARGET_CUDA_TEST_DIR}/support)

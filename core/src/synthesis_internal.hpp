@@ -1,6 +1,5 @@
-// Private to core: pieces of the synthesis shared by the orchestration (synthesis.cpp) and the CPU
-// backend (synthesis_cpu.cpp): the spatial term of Eq. 3 and a small deterministic
-// parallel-for.
+// Private to core: pieces of the synthesis shared by its steps (synthesis_steps.cpp) and the CPU
+// backend (synthesis_cpu.cpp): the spatial term of Eq. 3 and a small deterministic parallel-for.
 #pragma once
 
 #include <algorithm>

@@ -213,7 +213,7 @@ inline NnCase make_case(int ew, int eh, int w, int h, int patch, std::uint32_t s
       if (u(rng) < o.prev) pv = my_px * ew + mx_px;
       SearchWindow win = full;
       if (o.windows) {
-        // window_around() of synthesis.cpp: sides √0.2 of the exemplar's, shifted inside the full one.
+        // window_around() of synthesis_steps.cpp: sides √0.2 of the exemplar's, shifted inside the full one.
         const double side = std::sqrt(0.2);
         const int ww = std::clamp(static_cast<int>(std::lround(side * ew)), 1, full.x1 - full.x0 + 1);
         const int wh = std::clamp(static_cast<int>(std::lround(side * eh)), 1, full.y1 - full.y0 + 1);

@@ -1,8 +1,8 @@
-// Test-only stand-in for the OpenCV calls core's synthesis.cpp makes (cv::resize with INTER_AREA
+// Test-only stand-in for the OpenCV calls core's synthesis_steps.cpp makes (cv::resize with INTER_AREA
 // and INTER_LINEAR on our Image buffers; band_sums.hpp's cv::parallel_for_, run serially), so that
 // the standalone cuda/ build — on the GPU machine, which has no OpenCV — runs the engine's own
 // synthesize() against the CPU reference and the CUDA backend. Only the pieces cv_bridge.hpp and
-// synthesis.cpp use exist; the full build uses the real OpenCV and never sees this directory.
+// synthesis_steps.cpp use exist; the full build uses the real OpenCV and never sees this directory.
 // INTER_AREA here is exact area averaging (what OpenCV computes for reductions), so pyramids match
 // OpenCV's to rounding; they need not be identical, since both backends under test see the same
 // pyramid.
