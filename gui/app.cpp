@@ -747,15 +747,10 @@ void App::start_export(const std::filesystem::path& path, int quality, bool over
                       overwrite]() -> std::string {
     std::string err;
     try {
-      retarget::Photo out;
-      out.pixels = *result;
-      out.icc = photo->icc;
-      out.exif = photo->exif;
-      out.format = retarget::format_from_extension(path);
       retarget::SaveOptions opt;
       opt.jpeg_quality = quality;
       opt.overwrite = overwrite;
-      retarget::save_photo(path, out, opt);
+      retarget::save_photo(path, retarget::result_photo(*photo, *result), opt);
     } catch (const std::exception& e) {
       err = e.what();
     }

@@ -212,11 +212,7 @@ void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, co
     std::fprintf(stderr, "retarget: %s\n", r.note.c_str());
   }
 
-  Photo result;
-  result.pixels = *r.result;
-  result.icc = pipeline.photo().icc;
-  result.exif = pipeline.photo().exif;
-  result.format = pipeline.photo().format;
+  const Photo result = result_photo(pipeline.photo(), *r.result);
 
   // Everything is computed: write the outputs, the photo first. If a later write fails, the files
   // this run created are removed again, so a failed run leaves nothing half done.

@@ -332,6 +332,15 @@ void save_photo(const std::filesystem::path& path, const Photo& photo, const Sav
                         options.overwrite);
 }
 
+Photo result_photo(const Photo& source, Image pixels) {
+  Photo out;
+  out.pixels = std::move(pixels);
+  out.icc = source.icc;
+  out.exif = source.exif;
+  out.format = source.format;
+  return out;
+}
+
 void save_png(const std::filesystem::path& path, const Image& image) {
   const std::string name = path.string();
   if (image.empty()) throw Error(ErrorKind::usage, name + ": nothing to save (the image is empty)");

@@ -1,4 +1,5 @@
-// The pipeline: stage results cached by what they depend on, computed in order on demand.
+// The pipeline: stage results cached by what they depend on (the table in pipeline_stages.hpp),
+// computed in order on demand.
 #include "retarget/pipeline.hpp"
 
 #include <algorithm>
@@ -285,18 +286,17 @@ int Pipeline::target_height() const {
   return target_height_ > 0 ? target_height_ : photo_.pixels.height();
 }
 
-void Pipeline::invalidate_from(Stage s) {
-  // Stages run in enum order and each depends on the ones before it, except smoothing, which
-  // depends on the photo alone: an edit of the masks must not redo it.
-  for (int i = static_cast<int>(s); i < kStageCount; ++i)
-    if (i != static_cast<int>(Stage::smoothing) || s == Stage::smoothing) stats_[i].valid = false;
+void Pipeline::invalidate(StageInput input) {
+  const unsigned stale = invalidated_by(input);
+  for (int i = 0; i < kStageCount; ++i)
+    if (in_bit_set(stale, static_cast<Stage>(i))) stats_[i].valid = false;
 }
 
 void Pipeline::set_target(int width, int height) {
   if (width == target_width_ && height == target_height_) return;
   target_width_ = width;
   target_height_ = height;
-  invalidate_from(Stage::plan);
+  invalidate(StageInput::target_size);
 }
 
 void Pipeline::set_method(ResizeMethod method) {
@@ -305,7 +305,8 @@ void Pipeline::set_method(ResizeMethod method) {
   // from it changes what the significance stage computes.
   const bool analysis_changes = (method == ResizeMethod::scale) != (method_ == ResizeMethod::scale);
   method_ = method;
-  invalidate_from(analysis_changes ? Stage::significance : Stage::plan);
+  invalidate(StageInput::method);
+  if (analysis_changes) invalidate(StageInput::analysis);
 }
 
 void Pipeline::set_backend(BackendChoice backend) {
@@ -313,7 +314,7 @@ void Pipeline::set_backend(BackendChoice backend) {
   backend_ = backend;
   drop_pending_backend();
   backend_instance_.reset();
-  invalidate_from(Stage::synthesis);
+  invalidate(StageInput::backend);
 }
 
 void Pipeline::start_backend() {
@@ -347,14 +348,13 @@ SynthesisBackend& Pipeline::backend_instance() {
 void Pipeline::set_seed(std::uint64_t seed) {
   if (seed == options_.synthesis.seed) return;
   options_.synthesis.seed = seed;
-  invalidate_from(Stage::synthesis);
+  invalidate(StageInput::seed);
 }
 
 void Pipeline::set_options(const PipelineOptions& options) {
   options_ = options;
   distinctness_ = Image();
-  invalidate_from(Stage::texture);
-  invalidate_from(Stage::smoothing);
+  invalidate(StageInput::options);
 }
 
 void Pipeline::set_edits(PipelineEdits edits) {
@@ -367,10 +367,8 @@ void Pipeline::set_edits(PipelineEdits edits) {
                          !same_image(edits.significance, edits_.significance) ||
                          !same_strokes(edits.strokes, edits_.strokes, false);
   edits_ = std::move(edits);
-  if (t_changed)
-    invalidate_from(Stage::tmask);
-  else if (s_changed)
-    invalidate_from(Stage::significance);
+  if (t_changed) invalidate(StageInput::t_edits);
+  if (s_changed) invalidate(StageInput::significance_edits);
 }
 
 void Pipeline::set_strokes(std::vector<Stroke> strokes) {
@@ -380,19 +378,11 @@ void Pipeline::set_strokes(std::vector<Stroke> strokes) {
 }
 
 bool Pipeline::needs(Stage s) const {
-  switch (s) {
-    case Stage::texture:
-    case Stage::tmask:
-      // The T-mask feeds the saliency and the synthesis; scaling needs neither.
-      return method_ != ResizeMethod::scale &&
-             (edits_.significance.empty() || method_ == ResizeMethod::synthesis);
-    case Stage::significance: return true;  // for scaling, just the protected pixels
-    case Stage::smoothing: return method_ == ResizeMethod::multiop || method_ == ResizeMethod::synthesis;
-    case Stage::plan:
-    case Stage::replay: return true;
-    case Stage::synthesis:
-    case Stage::merge: return method_ == ResizeMethod::synthesis;
-  }
+  if (!in_bit_set(rule(s).methods, method_)) return false;
+  // A given significance map replaces the analysis: the texture detection and the T-mask then
+  // serve the synthesis only.
+  if ((s == Stage::texture || s == Stage::tmask) && !edits_.significance.empty())
+    return method_ == ResizeMethod::synthesis;
   return true;
 }
 
@@ -401,46 +391,62 @@ void Pipeline::run(const JobControl& job, const PreviewSink& preview) {
 }
 
 void Pipeline::run_until(Stage last, const JobControl& job, const PreviewSink& preview) {
+  std::array<bool, kStageCount> due{};  // needed and not cached
+  for (int i = 0; i <= static_cast<int>(last); ++i) due[i] = needs(static_cast<Stage>(i)) && !stats_[i].valid;
   // The backend is made while the analysis and the plan run on the CPU.
-  const int synthesis = static_cast<int>(Stage::synthesis);
-  if (static_cast<int>(last) >= synthesis && needs(Stage::synthesis) && !stats_[synthesis].valid)
-    start_backend();
-  // The smoothing depends on the photo alone and is partly serial (its preconditioner): it runs
-  // on another thread beside texture, T-mask and significance. Its progress is not reported (one
-  // thread reports); its time is its own, so stage times may add up to more than the wall time.
-  // If an earlier stage fails, the guard stops the smoothing before the future waits for it.
-  const int smoothing = static_cast<int>(Stage::smoothing);
-  std::stop_source stop_smoothing;
-  const std::stop_callback forward_stop(job.stop, [&] { stop_smoothing.request_stop(); });
-  std::future<std::pair<Image, double>> smoothed;
+  if (due[static_cast<int>(Stage::synthesis)]) start_backend();
+  // The stages the table runs beside the others (the smoothing: it reads only the photo and is
+  // partly serial, its preconditioner) start now on their own threads. Their progress is not
+  // reported (one thread reports); their time is their own, so stage times may add up to more
+  // than the wall time. If another stage fails, the guard stops them before the futures wait.
+  std::stop_source stop_beside;
+  const std::stop_callback forward_stop(job.stop, [&] { stop_beside.request_stop(); });
+  struct Finished {
+    std::function<void()> publish;
+    double ms = 0;
+  };
+  std::array<std::future<Finished>, kStageCount> beside;
   struct StopOnExit {
     std::stop_source& source;
     ~StopOnExit() { source.request_stop(); }
-  } const stop_on_exit{stop_smoothing};
-  if (static_cast<int>(last) >= smoothing && needs(Stage::smoothing) && !stats_[smoothing].valid)
-    smoothed = std::async(std::launch::async, [this, quiet = JobControl{stop_smoothing.get_token(), {}}] {
-      const auto start = std::chrono::steady_clock::now();
-      Image out = smooth_structure(photo_f32_, options_.smoothing, quiet);
-      return std::pair(
-          std::move(out),
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
-    });
+  } const stop_on_exit{stop_beside};
+  for (int i = 0; i < kStageCount; ++i)
+    if (due[i] && kStageRules[i].beside)
+      beside[i] = std::async(std::launch::async, [this, s = static_cast<Stage>(i),
+                                                  quiet = JobControl{stop_beside.get_token(), {}}] {
+        const auto start = std::chrono::steady_clock::now();
+        Finished f;
+        f.publish = independent_work(s, quiet);
+        f.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+        return f;
+      });
   for (int i = 0; i <= static_cast<int>(last); ++i) {
-    const Stage s = static_cast<Stage>(i);
-    if (!needs(s) || stats_[i].valid) continue;
+    if (!due[i]) continue;
     job.check_cancel();
     const auto start = std::chrono::steady_clock::now();
-    if (s == Stage::smoothing) {
-      auto [image, ms] = smoothed.get();  // rethrows its error
-      results_.smoothed = share(std::move(image));
-      stats_[i].last_ms = ms;
+    if (beside[i].valid()) {
+      Finished f = beside[i].get();  // rethrows its error
+      f.publish();
+      stats_[i].last_ms = f.ms;
     } else {
-      run_stage(s, job, preview);
+      run_stage(static_cast<Stage>(i), job, preview);
       stats_[i].last_ms =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     }
     stats_[i].runs += 1;
     stats_[i].valid = true;
+  }
+}
+
+std::function<void()> Pipeline::independent_work(Stage s, const JobControl& job) {
+  switch (s) {
+    case Stage::smoothing: {
+      auto smoothed = share(smooth_structure(photo_f32_, options_.smoothing, job));
+      return [this, smoothed = std::move(smoothed)] { results_.smoothed = smoothed; };
+    }
+    default:
+      throw Error(ErrorKind::internal, std::string("the ") + to_string(s) +
+                                           " stage reads other stages' results: it cannot run beside them");
   }
 }
 
@@ -558,7 +564,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       results_.significance = share(std::move(significance));
       break;
     }
-    case Stage::smoothing: break;  // run_until runs it beside the analysis
+    case Stage::smoothing: independent_work(s, job)(); break;
     case Stage::plan: {
       static constexpr Method kPlanMethod[] = {Method::scale, Method::crop, Method::seam, Method::multiop,
                                                Method::multiop};
@@ -629,124 +635,6 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       results_.result = share(to_photo_layout(r.output, *results_.initial));
       break;
     }
-  }
-}
-
-// ---- PipelineWorker ---------------------------------------------------------------------------
-
-PipelineWorker::PipelineWorker(Photo photo, std::function<void()> wake, BackendFactory backends)
-    : pipeline_(std::make_unique<Pipeline>(std::move(photo), std::move(backends))), wake_(std::move(wake)) {
-  thread_ = std::jthread([this](std::stop_token stop) { loop(stop); });
-}
-
-PipelineWorker::~PipelineWorker() {
-  {
-    std::lock_guard lock(mutex_);
-    job_stop_.request_stop();
-  }
-  thread_.request_stop();
-  cv_.notify_all();
-  // jthread joins here (declared last); the pipeline outlives it.
-  if (thread_.joinable()) thread_.join();
-}
-
-void PipelineWorker::submit(PipelineJob job) {
-  {
-    std::lock_guard lock(mutex_);
-    job_stop_.request_stop();  // the running job, if any, stops at its next check
-    pending_ = std::move(job);
-  }
-  cv_.notify_all();
-}
-
-void PipelineWorker::cancel() {
-  std::lock_guard lock(mutex_);
-  job_stop_.request_stop();
-  pending_.reset();
-}
-
-bool PipelineWorker::busy() const {
-  std::lock_guard lock(mutex_);
-  return running_ || pending_.has_value();
-}
-
-std::vector<PipelineEvent> PipelineWorker::drain() {
-  std::lock_guard lock(mutex_);
-  std::vector<PipelineEvent> out(std::make_move_iterator(events_.begin()),
-                                 std::make_move_iterator(events_.end()));
-  events_.clear();
-  return out;
-}
-
-void PipelineWorker::push(PipelineEvent e) {
-  {
-    std::lock_guard lock(mutex_);
-    // Progress and previews only matter as "the latest": coalesce them so a slow UI never falls behind.
-    if (!events_.empty() && events_.back().kind == e.kind && events_.back().generation == e.generation &&
-        (e.kind == PipelineEvent::Kind::progress || e.kind == PipelineEvent::Kind::preview))
-      events_.back() = std::move(e);
-    else
-      events_.push_back(std::move(e));
-  }
-  if (wake_) wake_();
-}
-
-void PipelineWorker::loop(std::stop_token stop) {
-  while (!stop.stop_requested()) {
-    PipelineJob job;
-    std::stop_token job_token;
-    {
-      std::unique_lock lock(mutex_);
-      cv_.wait(lock, stop, [this] { return pending_.has_value(); });
-      if (stop.stop_requested()) return;
-      job = std::move(*pending_);
-      pending_.reset();
-      job_stop_ = std::stop_source();
-      job_token = job_stop_.get_token();
-      running_ = true;
-    }
-    const std::uint64_t gen = job.generation;
-    JobControl control;
-    control.stop = job_token;
-    control.on_progress = [this, gen](const Progress& p) {
-      PipelineEvent e;
-      e.kind = PipelineEvent::Kind::progress;
-      e.generation = gen;
-      e.progress = p;
-      push(std::move(e));
-    };
-    PreviewSink preview = [this, gen](const Preview& p) {
-      PipelineEvent e;
-      e.kind = PipelineEvent::Kind::preview;
-      e.generation = gen;
-      e.preview = p;
-      push(std::move(e));
-    };
-    PipelineEvent done;
-    done.generation = gen;
-    try {
-      pipeline_->set_target(job.target_width, job.target_height);
-      pipeline_->set_method(job.method);
-      pipeline_->set_backend(job.backend);
-      pipeline_->set_seed(job.seed);
-      pipeline_->set_strokes(std::move(job.strokes));
-      pipeline_->run_until(job.last, control, preview);
-      done.kind = PipelineEvent::Kind::finished;
-      done.results = pipeline_->results();
-    } catch (const Error& e) {
-      done.kind =
-          e.kind() == ErrorKind::cancelled ? PipelineEvent::Kind::cancelled : PipelineEvent::Kind::failed;
-      done.error = e.what();
-    } catch (const std::exception& e) {
-      done.kind = PipelineEvent::Kind::failed;
-      done.error = std::string("internal error: ") + e.what();
-    }
-    for (int i = 0; i < kStageCount; ++i) done.stats[i] = pipeline_->stats(static_cast<Stage>(i));
-    {
-      std::lock_guard lock(mutex_);
-      running_ = false;
-    }
-    push(std::move(done));
   }
 }
 

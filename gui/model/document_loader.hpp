@@ -10,7 +10,7 @@
 
 #include "document.hpp"
 #include "engine_session.hpp"
-#include "retarget/pipeline.hpp"
+#include "retarget/pipeline_worker.hpp"
 #include "retarget/session.hpp"
 
 namespace studio {

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "retarget/pipeline.hpp"
+#include "retarget/pipeline_worker.hpp"
 
 namespace studio {
 

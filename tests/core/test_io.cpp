@@ -28,6 +28,7 @@
 #include "retarget/exif.hpp"
 #include "retarget/image.hpp"
 #include "retarget/io.hpp"
+#include "retarget/visualize.hpp"
 
 namespace fs = std::filesystem;
 using retarget::Error;
@@ -1485,4 +1486,28 @@ TEST(IoMap, IgnoresOrientation) {
   const Image m = retarget::load_map(chart_file(dir, ".jpg", 6));
   EXPECT_EQ(m.width(), 64);
   EXPECT_EQ(m.height(), 32);
+}
+
+TEST(IoResultPhoto, CarriesTheSourcesIccAndExifAndTakesTheResultsSize) {
+  TempDir dir;
+  // The sample with its real ICC profile, as a camera's upright photo: its EXIF says the camera's size.
+  Photo source = retarget::load_photo(fs::path(RETARGET_SAMPLES_DIR) / "chelsea_cat.png");
+  source.exif = make_exif({.orientation = 1, .pixel_x = 500, .pixel_y = 333});
+  const Image pixels = retarget::resize_image(source.pixels, 250, 333, retarget::Resample::linear);
+  const Photo result = retarget::result_photo(source, pixels);
+  EXPECT_TRUE(identical(result.pixels, pixels));
+  EXPECT_EQ(result.icc, source.icc);
+  EXPECT_EQ(result.exif, source.exif);
+  EXPECT_EQ(result.format, source.format);
+  for (const std::string& ext : kExtensions) {
+    SCOPED_TRACE(ext);
+    retarget::save_photo(dir / ("result" + ext), result);
+    const Photo back = retarget::load_photo(dir / ("result" + ext));
+    EXPECT_EQ(back.pixels.width(), 250);
+    EXPECT_EQ(back.icc, source.icc);
+    expect_camera_tags(back.exif, ext);
+    const ExifReader r(back.exif);
+    EXPECT_EQ(r.number(EXIF_IFD_EXIF, EXIF_TAG_PIXEL_X_DIMENSION).value_or(-1), 250);
+    EXPECT_EQ(r.number(EXIF_IFD_EXIF, EXIF_TAG_PIXEL_Y_DIMENSION).value_or(-1), 333);
+  }
 }

@@ -10,7 +10,7 @@
 
 #include "retarget/error.hpp"
 #include "retarget/io.hpp"
-#include "retarget/pipeline.hpp"
+#include "retarget/pipeline_worker.hpp"
 #include "retarget/visualize.hpp"
 
 using retarget::Pipeline;

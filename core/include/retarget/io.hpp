@@ -54,6 +54,12 @@ Photo load_photo(const std::filesystem::path& path, const LoadOptions& options =
 // Error(usage) for an unknown extension or a quality outside 1..100.
 void save_photo(const std::filesystem::path& path, const Photo& photo, const SaveOptions& options = {});
 
+// The photo of a result computed from `source` (the CLI's output, the editor's export): `pixels`
+// with the source's ICC profile, EXIF block and format. The EXIF block is carried as loaded (its
+// orientation already applied and recorded as 1); save_photo sets its pixel dimensions to the
+// result's.
+Photo result_photo(const Photo& source, Image pixels);
+
 // Writes a plain 8- or 16-bit PNG with no metadata (masks, maps, dumps), atomically, replacing
 // any existing file. Float images are clamped to [0,1] and stored as 8-bit.
 void save_png(const std::filesystem::path& path, const Image& image);

@@ -8,32 +8,16 @@
 //   p.set_target(1000, 800);
 //   p.run(job);                      // plan and after only: the analysis is cached
 //
-// Dependencies (a change invalidates its stage and everything below it):
-//   texture      <- the photo, texture options
-//   tmask        <- texture, T strokes / T masks
-//   significance <- tmask, saliency options, protect/discard strokes / masks, --significance map;
-//                   also finds the salient and the distinct objects and takes them and the protected pixels
-//                   out of the T-mask (results.tmask is the mask after that)
-//   smoothing    <- the photo, smoothing options           (only for multiop and synthesis)
-//   plan         <- significance, smoothing, target size, method, multiop options
-//   replay       <- plan                                   (initial result, T-mask', BackwardMap)
-//   synthesis    <- replay, synthesis options, backend     (only for synthesis)
-//   merge        <- synthesis, merge options
+// Which stage depends on what, and so what an edit recomputes: retarget/pipeline_stages.hpp. The
+// worker thread that runs a Pipeline for the editor: retarget/pipeline_worker.hpp.
 #pragma once
 
 #include <array>
-#include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <functional>
 #include <future>
 #include <memory>
-#include <mutex>
-#include <optional>
-#include <stop_token>
 #include <string>
-#include <thread>
-#include <variant>
 #include <vector>
 
 #include "retarget/distinctness.hpp"
@@ -43,6 +27,7 @@
 #include "retarget/multiop.hpp"
 #include "retarget/objects.hpp"
 #include "retarget/op_plan.hpp"
+#include "retarget/pipeline_stages.hpp"
 #include "retarget/progress.hpp"
 #include "retarget/saliency.hpp"
 #include "retarget/smoothing.hpp"
@@ -52,7 +37,6 @@
 
 namespace retarget {
 
-enum class ResizeMethod { scale, crop, seam, multiop, synthesis };
 enum class BackendChoice { automatic, cpu, cuda };
 
 const char* to_string(ResizeMethod m);
@@ -61,10 +45,6 @@ const char* to_string(BackendChoice b);
 // throw Error(usage) otherwise.
 ResizeMethod parse_resize_method(const std::string& name);
 BackendChoice parse_backend(const std::string& name);
-
-enum class Stage { texture, tmask, significance, smoothing, plan, replay, synthesis, merge };
-constexpr int kStageCount = 8;
-const char* to_string(Stage s);
 
 // Options of every stage; the defaults are the paper's (see each stage's header).
 struct PipelineOptions {
@@ -161,9 +141,13 @@ class Pipeline {
   const StageStats& stats(Stage s) const { return stats_[static_cast<int>(s)]; }
 
  private:
-  void invalidate_from(Stage s);
-  bool needs(Stage s) const;
+  // Marks every stage that reads `input` invalid, and the stages that read theirs.
+  void invalidate(StageInput input);
+  bool needs(Stage s) const;  // whether the method needs the stage's result
   void run_stage(Stage s, const JobControl& job, const PreviewSink& preview);
+  // The work of a stage that reads no other stage's result (the table's `beside` stages), safe to
+  // run on another thread; the returned function publishes its result on the caller's.
+  std::function<void()> independent_work(Stage s, const JobControl& job);
 
   Photo photo_;
   Image photo_f32_;  // RGB or grey f32 copy used by the stages
@@ -195,62 +179,6 @@ class Pipeline {
   // The patch distinctness at the analysis resolution. It depends on the photo and the options
   // alone, so edits of the masks reuse it; set_options clears it.
   Image distinctness_;
-};
-
-// ---- Running on a worker thread -------------------------------------------------------------
-
-// A job is plain data copied when it starts.
-struct PipelineJob {
-  std::uint64_t generation = 0;  // chosen by the caller; events carry it so stale ones can be dropped
-  int target_width = 0, target_height = 0;
-  ResizeMethod method = ResizeMethod::synthesis;
-  BackendChoice backend = BackendChoice::automatic;
-  std::uint64_t seed = 1;  // the synthesis seed (SynthesisOptions::seed)
-  std::vector<Stroke> strokes;
-  // The job stops after this stage (run_until): Stage::significance is the editor's analysis-only
-  // job after a brush stroke, so the T-mask and heat map update without starting a synthesis.
-  Stage last = Stage::merge;
-};
-
-struct PipelineEvent {
-  enum class Kind { progress, preview, finished, failed, cancelled };
-  Kind kind = Kind::progress;
-  std::uint64_t generation = 0;
-  Progress progress;
-  Preview preview;
-  PipelineResults results;  // finished: a snapshot
-  std::array<StageStats, kStageCount> stats{};
-  std::string error;  // failed: the one-line message
-};
-
-// Owns a Pipeline and one worker thread. submit() cancels the running job (it stops within
-// ~100 ms) and queues the new one; the UI thread calls drain() once per frame. `wake` is called on
-// the worker after an event is queued (the editor passes glfwPostEmptyEvent).
-class PipelineWorker {
- public:
-  PipelineWorker(Photo photo, std::function<void()> wake = {}, BackendFactory backends = cpu_only_backends());
-  ~PipelineWorker();  // cancels and joins
-  PipelineWorker(const PipelineWorker&) = delete;
-  PipelineWorker& operator=(const PipelineWorker&) = delete;
-
-  void submit(PipelineJob job);
-  void cancel();  // stops the running job, if any
-  std::vector<PipelineEvent> drain();
-  bool busy() const;
-
- private:
-  void loop(std::stop_token stop);
-  void push(PipelineEvent e);
-
-  std::unique_ptr<Pipeline> pipeline_;
-  std::function<void()> wake_;
-  mutable std::mutex mutex_;
-  std::condition_variable_any cv_;
-  std::optional<PipelineJob> pending_;
-  std::stop_source job_stop_;
-  bool running_ = false;
-  std::deque<PipelineEvent> events_;
-  std::jthread thread_;  // last: joins before the members above are destroyed
 };
 
 }  // namespace retarget
