@@ -14,6 +14,7 @@ target_link_libraries(retarget_core_tests PRIVATE retarget_core retarget_core_pr
 pkg_check_modules(TEST_EXIF REQUIRED IMPORTED_TARGET libexif)
 target_link_libraries(retarget_core_tests PRIVATE PkgConfig::TEST_EXIF)
 target_compile_definitions(retarget_core_tests PRIVATE ${RETARGET_TEST_DEFINITIONS})
+target_include_directories(retarget_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # support/
 target_compile_options(retarget_core_tests PRIVATE ${RETARGET_WARNINGS})
 gtest_discover_tests(retarget_core_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
 
@@ -23,6 +24,7 @@ target_link_libraries(retarget_cli_tests PRIVATE retarget_core GTest::gtest_main
 target_compile_definitions(retarget_cli_tests PRIVATE ${RETARGET_TEST_DEFINITIONS}
                                                       RETARGET_CLI_PATH="$<TARGET_FILE:retarget>")
 target_compile_options(retarget_cli_tests PRIVATE ${RETARGET_WARNINGS})
+target_include_directories(retarget_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # support/
 add_dependencies(retarget_cli_tests retarget)
 if(RETARGET_CUDA_ENABLED)
   target_compile_definitions(retarget_cli_tests PRIVATE RETARGET_HAVE_CUDA=1)

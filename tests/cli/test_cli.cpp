@@ -18,31 +18,22 @@
 #include "cli_runner.hpp"
 #include "retarget/exif.hpp"
 #include "retarget/io.hpp"
+#include "support/samples.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using cli_test::run;
 
 namespace {
 
-const fs::path kSamples = RETARGET_SAMPLES_DIR;
+const fs::path kSamples = retarget::test::sample_path("");
 
 class CliTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("retarget_cli_" + std::to_string(getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   fs::path path(const std::string& name) const { return dir_ / name; }
   // Files in the temporary directory (to check that failures leave nothing behind).
-  std::vector<std::string> files() const {
-    std::vector<std::string> names;
-    for (const auto& e : fs::directory_iterator(dir_)) names.push_back(e.path().filename().string());
-    return names;
-  }
-  fs::path dir_;
+  std::vector<std::string> files() const { return dir_.listing(); }
+  retarget::test::TempDir dir_{"retarget-cli"};
 };
 
 std::string read_file(const fs::path& p) {

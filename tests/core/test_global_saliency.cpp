@@ -14,6 +14,7 @@
 #include "retarget/image.hpp"
 #include "retarget/io.hpp"
 #include "retarget/slic.hpp"
+#include "support/samples.hpp"
 
 using retarget::GlobalMethod;
 using retarget::Image;
@@ -30,8 +31,7 @@ Image scene(bool textured_background, Image& object) {
   std::mt19937 rng(7);
   std::normal_distribution<float> noise(0.0f, 3.0f);
   Image grass;
-  if (textured_background)
-    grass = retarget::load_photo(std::filesystem::path(RETARGET_SAMPLES_DIR) / "grass.png").pixels;
+  if (textured_background) grass = retarget::load_photo(retarget::test::sample_path("grass.png")).pixels;
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       std::uint8_t* p = img.row<std::uint8_t>(y) + 3 * x;

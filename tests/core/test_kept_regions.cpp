@@ -17,6 +17,8 @@
 #include "retarget/op_plan.hpp"
 #include "retarget/pipeline.hpp"
 #include "retarget/visualize.hpp"
+#include "support/images.hpp"
+#include "support/samples.hpp"
 
 using retarget::Error;
 using retarget::ErrorKind;
@@ -29,15 +31,10 @@ using retarget::SampleType;
 using retarget::ScaleOp;
 using retarget::Span;
 
-namespace {
+using retarget::test::noise_rgb8;
+using retarget::test::sample_at_width;
 
-Image noise_rgb(int w, int h, unsigned seed) {
-  Image img(w, h, 3, SampleType::u8);
-  std::mt19937 rng(seed);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w * 3; ++x) img.row<std::uint8_t>(y)[x] = static_cast<std::uint8_t>(rng());
-  return img;
-}
+namespace {
 
 Image disc_mask(int w, int h, float cx, float cy, float r) {
   Image m(w, h, 1, SampleType::u8);
@@ -106,18 +103,10 @@ OpPlan one_scale(int w, int h, ScaleOp op) {
   return p;
 }
 
-retarget::Photo sample(const char* name, int width) {
-  retarget::Photo p = retarget::load_photo(std::string(RETARGET_SAMPLES_DIR) + "/" + name);
-  const int height =
-      static_cast<int>(std::lround(static_cast<double>(p.pixels.height()) * width / p.pixels.width()));
-  p.pixels = retarget::resize_image(p.pixels, width, height, Resample::linear);
-  return p;
-}
-
 }  // namespace
 
 TEST(KeptRegions, ScaleCopiesKeptColumnsAndRows) {
-  const Image img = noise_rgb(80, 60, 3);
+  const Image img = noise_rgb8(80, 60, 3);
   Image mask(80, 60, 1, SampleType::u8);
   for (int y = 12; y < 30; ++y)
     for (int x = 20; x < 41; ++x) mask.row<std::uint8_t>(y)[x] = 255;
@@ -152,7 +141,7 @@ TEST(KeptRegions, ScaleSpansSurviveJsonAndAreValidated) {
   const auto& op = std::get<ScaleOp>(back.ops.at(0));
   EXPECT_EQ(op.keep_columns, (std::vector<Span>{{0, 5}, {20, 41}}));
   EXPECT_EQ(op.keep_rows, (std::vector<Span>{{12, 30}}));
-  const Image img = noise_rgb(80, 60, 4);
+  const Image img = noise_rgb8(80, 60, 4);
   const Image a = retarget::apply_plan(plan, img), b = retarget::apply_plan(back, img);
   EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size_bytes()), 0);
 
@@ -182,7 +171,7 @@ TEST(KeptRegions, RigidRegionsCloseRowsAndColumnsOfEachPart) {
 
 TEST(KeptRegions, EveryPlanMovesAKeptRegionAsOnePiece) {
   // A real photo, so seams have structure to follow, with a disc to keep off-centre.
-  const Image photo = sample("coffee.jpg", 160).pixels;
+  const Image photo = sample_at_width("coffee.jpg", 160).pixels;
   const int w = photo.width(), h = photo.height();
   Image significance(w, h, 1, SampleType::f32);
   for (int y = 0; y < h; ++y)
@@ -209,7 +198,7 @@ TEST(KeptRegions, EveryPlanMovesAKeptRegionAsOnePiece) {
 // A whole region (an object too large to keep rigid) is neither cropped off nor carved: all of its
 // rows are still in the result, its columns at most scaled.
 TEST(KeptRegions, WholeRegionsAreNotCroppedOff) {
-  const Image photo = sample("coffee.jpg", 160).pixels;
+  const Image photo = sample_at_width("coffee.jpg", 160).pixels;
   const int w = photo.width(), h = photo.height();
   Image significance(w, h, 1, SampleType::f32);
   for (int y = 0; y < h; ++y)
@@ -239,7 +228,7 @@ TEST(KeptRegions, WholeRegionsAreNotCroppedOff) {
 }
 
 TEST(KeptRegions, RefusesKeptRegionsThatCannotFit) {
-  const Image photo = noise_rgb(60, 40, 5);
+  const Image photo = noise_rgb8(60, 40, 5);
   Image significance(60, 40, 1, SampleType::f32);
   Image keep(60, 40, 1, SampleType::u8);
   for (int y = 10; y < 20; ++y)
@@ -312,7 +301,7 @@ TEST(KeptRegions, ProtectedPixelsSurviveEveryMethod) {
     float cx, cy;
   };
   for (const Photo& ph : {Photo{"grass.png", 0.7f, 0.4f}, Photo{"dandelions.jpg", 0.75f, 0.6f}}) {
-    const retarget::Photo photo = sample(ph.name, 200);
+    const retarget::Photo photo = sample_at_width(ph.name, 200);
     const int w = photo.pixels.width(), h = photo.pixels.height();
     const Image protect = disc_mask(w, h, ph.cx * w, ph.cy * h, 0.1f * h);
     for (ResizeMethod m : {ResizeMethod::scale, ResizeMethod::crop, ResizeMethod::seam, ResizeMethod::multiop,
@@ -348,7 +337,7 @@ TEST(KeptRegions, ProtectedPixelsSurviveEveryMethod) {
 }
 
 TEST(KeptRegions, AProtectedRegionWiderThanTheTargetIsAClearError) {
-  const retarget::Photo photo = sample("dandelions.jpg", 200);
+  const retarget::Photo photo = sample_at_width("dandelions.jpg", 200);
   const int w = photo.pixels.width(), h = photo.pixels.height();
   Image protect(w, h, 1, SampleType::u8);
   for (int y = h / 3; y < h / 2; ++y)

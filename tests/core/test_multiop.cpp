@@ -17,6 +17,8 @@
 #include "retarget/multiop.hpp"
 #include "retarget/op_plan.hpp"
 #include "retarget/significance.hpp"
+#include "support/images.hpp"
+#include "support/samples.hpp"
 
 using retarget::Error;
 using retarget::ErrorKind;
@@ -24,6 +26,8 @@ using retarget::Image;
 using retarget::Method;
 using retarget::OpPlan;
 using retarget::SampleType;
+
+using retarget::test::smooth_rgb;
 
 namespace {
 
@@ -47,19 +51,6 @@ Image uniform_significance(int w, int h, float v) {
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) s.row<float>(y)[x] = v;
   return s;
-}
-
-// A smooth RGB f32 image for replay comparisons.
-Image smooth(int w, int h) {
-  Image img(w, h, 3, SampleType::f32);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      float* p = img.row<float>(y) + 3 * x;
-      p[0] = 0.5f + 0.4f * std::sin(0.05f * x + 0.03f * y);
-      p[1] = 0.5f + 0.4f * std::cos(0.04f * y - 0.02f * x);
-      p[2] = 0.3f + 0.2f * std::sin(0.03f * (x + y));
-    }
-  return img;
 }
 
 // A smooth significance with a bright middle, so seams, crops and scaling all have a reason.
@@ -208,7 +199,7 @@ TEST(MultiOp, ReplayAgreesWithTheBackwardMap) {
   // Result pixels equal the source sampled (bilinearly) at the BackwardMap; tolerance as in
   // test_op_plan: area averaging on this smooth image stays within 2e-3 of the centre sample.
   const int w = 80, h = 60;
-  const Image src = smooth(w, h);
+  const Image src = smooth_rgb(w, h);
   const Image sig = centre_significance(w, h);
   for (const auto& [tw, th] : {std::pair{50, 40}, std::pair{130, 70}, std::pair{60, 100}}) {
     const OpPlan plan = retarget::plan_retarget(src, sig, tw, th, Method::multiop);
@@ -298,7 +289,7 @@ TEST(MultiOp, PlansARealPhotoConsistently) {
   // replay and the BackwardMap agree on the size and seams never cut the protected face.
   retarget::Image photo;
   try {
-    photo = retarget::load_photo(std::string(RETARGET_SAMPLES_DIR) + "/chelsea_cat.png").pixels;
+    photo = retarget::load_photo(retarget::test::sample_path("chelsea_cat.png")).pixels;
   } catch (const std::exception& e) {
     GTEST_SKIP() << "load_photo: " << e.what();
   }

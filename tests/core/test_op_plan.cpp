@@ -11,6 +11,7 @@
 #include "retarget/error.hpp"
 #include "retarget/op_plan.hpp"
 #include "retarget/seam_carving.hpp"
+#include "support/images.hpp"
 
 using retarget::Axis;
 using retarget::CropOp;
@@ -24,29 +25,10 @@ using retarget::ScaleOp;
 using retarget::Seam;
 using retarget::SeamOp;
 
+using retarget::test::noise_f32;
+using retarget::test::smooth_rgb;
+
 namespace {
-
-// A smooth RGB f32 image (low frequencies only), so that area averaging and bilinear sampling agree.
-Image smooth(int w, int h) {
-  Image img(w, h, 3, SampleType::f32);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      float* p = img.row<float>(y) + 3 * x;
-      p[0] = 0.5f + 0.4f * std::sin(0.05f * x + 0.03f * y);
-      p[1] = 0.5f + 0.4f * std::cos(0.04f * y - 0.02f * x);
-      p[2] = 0.3f + 0.2f * std::sin(0.03f * (x + y));
-    }
-  return img;
-}
-
-Image noise(int w, int h, unsigned seed) {
-  Image img(w, h, 1, SampleType::f32);
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(0.05f, 0.95f);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) img.row<float>(y)[x] = u(rng);
-  return img;
-}
 
 // Bilinear sample of a 3-channel f32 image at (x, y) in pixel-centre coordinates, clamped.
 void bilinear(const Image& img, float x, float y, float out[3]) {
@@ -97,7 +79,8 @@ OpPlan plan_of(int sw, int sh, std::vector<retarget::Op> ops, int tw, int th) {
 SeamOp removal(int w, int h, int k, Axis axis, unsigned seed) {
   const int along = axis == Axis::width ? w : h, across = axis == Axis::width ? h : w;
   return SeamOp{axis, false,
-                retarget::find_seams(noise(along, across, seed), noise(along, across, seed + 1), k)};
+                retarget::find_seams(noise_f32(along, across, seed, 0.05f, 0.95f),
+                                     noise_f32(along, across, seed + 1, 0.05f, 0.95f), k)};
 }
 SeamOp insertion(int w, int h, int k, Axis axis, unsigned seed) {
   SeamOp op = removal(w, h, k, axis, seed);
@@ -154,7 +137,7 @@ constexpr float kReplayTolerance = 2e-3f;
 
 TEST(OpPlan, EveryOpTypeAgreesWithItsBackwardMap) {
   const int w = 60, h = 40;
-  const Image src = smooth(w, h);
+  const Image src = smooth_rgb(w, h);
   struct Case {
     const char* name;
     OpPlan plan;
@@ -275,9 +258,9 @@ TEST(OpPlan, MalformedOrInconsistentJsonIsBadInput) {
 
 TEST(OpPlan, ApplyRejectsInconsistentPlansAndWrongImages) {
   const int w = 20, h = 10;
-  const Image img = smooth(w, h);
+  const Image img = smooth_rgb(w, h);
   expect_error(
-      ErrorKind::usage, [&] { retarget::apply_plan(plan_of(w, h, {}, w, h), smooth(w + 1, h)); }, "size");
+      ErrorKind::usage, [&] { retarget::apply_plan(plan_of(w, h, {}, w, h), smooth_rgb(w + 1, h)); }, "size");
   expect_error(
       ErrorKind::usage,
       [&] {

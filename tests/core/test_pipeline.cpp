@@ -12,6 +12,7 @@
 #include "retarget/io.hpp"
 #include "retarget/pipeline_worker.hpp"
 #include "retarget/visualize.hpp"
+#include "support/samples.hpp"
 
 using retarget::Pipeline;
 using retarget::ResizeMethod;
@@ -19,11 +20,9 @@ using retarget::Stage;
 
 namespace {
 
-// The dandelions sample at a third of its size: small enough for synthesis in a unit test.
+// The dandelions sample at 160x90: small enough for synthesis in a unit test.
 retarget::Photo small_sample() {
-  retarget::Photo p = retarget::load_photo(std::string(RETARGET_SAMPLES_DIR) + "/dandelions.jpg");
-  p.pixels = retarget::resize_image(p.pixels, 160, 90, retarget::Resample::linear);
-  return p;
+  return retarget::test::sample_at_width("dandelions.jpg", 160);
 }
 
 int runs(const Pipeline& p, Stage s) {
@@ -112,7 +111,7 @@ TEST(Pipeline, ImpossibleSizeIsAnErrorValue) {
 }
 
 TEST(PipelineWorker, DeliversResultsAndCancelsPromptly) {
-  retarget::Photo photo = retarget::load_photo(std::string(RETARGET_SAMPLES_DIR) + "/dandelions.jpg");
+  retarget::Photo photo = retarget::load_photo(retarget::test::sample_path("dandelions.jpg"));
   retarget::PipelineWorker worker(std::move(photo));
   retarget::PipelineJob job;
   job.generation = 1;

@@ -8,7 +8,7 @@
 
 #include "retarget/io.hpp"
 #include "retarget/pipeline.hpp"
-#include "retarget/visualize.hpp"
+#include "support/samples.hpp"
 
 namespace retarget {
 namespace {
@@ -50,9 +50,7 @@ TEST(PipelineStages, TheSmoothingReadsOnlyThePhotoAndRunsBesideTheAnalysis) {
 // After each change the Pipeline runs exactly the stages the table invalidates that the method
 // needs, each once.
 TEST(PipelineStages, ThePipelineRecomputesWhatTheTableSays) {
-  Photo photo = load_photo(std::string(RETARGET_SAMPLES_DIR) + "/dandelions.jpg");
-  photo.pixels = resize_image(photo.pixels, 160, 90, Resample::linear);
-  Pipeline p(std::move(photo));
+  Pipeline p(test::sample_at_width("dandelions.jpg", 160));  // 160x90
   p.set_target(110, 90);
   p.run({});
   Stroke protect;

@@ -17,9 +17,13 @@
 #include "retarget/image.hpp"
 #include "retarget/io.hpp"
 #include "retarget/saliency.hpp"
+#include "support/images.hpp"
+#include "support/samples.hpp"
 
 using retarget::Image;
 using retarget::SampleType;
+
+using retarget::test::paste;
 
 namespace {
 
@@ -71,11 +75,6 @@ Image stripes_like(const Image& like, int w, int h, double period, double angle)
   return s;
 }
 
-void paste(Image& dst, const Image& src, int x0, int y0) {
-  for (int y = 0; y < src.height(); ++y)
-    for (int x = 0; x < src.width(); ++x) dst.row<std::uint8_t>(y0 + y)[x0 + x] = src.row<std::uint8_t>(y)[x];
-}
-
 struct Contrast {
   double inside = 0.0, outside = 0.0;
   double ratio() const { return inside / outside; }
@@ -107,7 +106,7 @@ bool highest_window(const Image& sal, const Rect& r) {
   return true;
 }
 
-const std::filesystem::path kGrass = std::filesystem::path(RETARGET_SAMPLES_DIR) / "grass.png";
+const std::filesystem::path kGrass = retarget::test::sample_path("grass.png");
 
 }  // namespace
 
@@ -360,7 +359,7 @@ TEST(SaliencyCombine, RejectsMismatchedInput) {
 
 TEST(SaliencyCombine, WholeStageOnAPhoto) {
   // End to end on a bundled photo: a right-half T-mask (NT = 50% -> manifold ranking).
-  const Image photo = retarget::load_photo(std::filesystem::path(RETARGET_SAMPLES_DIR) / "coffee.jpg").pixels;
+  const Image photo = retarget::load_photo(retarget::test::sample_path("coffee.jpg")).pixels;
   const Image mask = split_mask(photo.width(), photo.height(), photo.width() / 2);
   int reports = 0;
   retarget::JobControl job;

@@ -12,6 +12,7 @@
 
 #include "retarget/error.hpp"
 #include "retarget/seam_carving.hpp"
+#include "support/images.hpp"
 
 using retarget::Error;
 using retarget::ErrorKind;
@@ -20,22 +21,10 @@ using retarget::Resample;
 using retarget::SampleType;
 using retarget::Seam;
 
+using retarget::test::filled;
+using retarget::test::noise_f32;
+
 namespace {
-
-Image noise_grey(int w, int h, unsigned seed, float lo = 0.0f, float hi = 1.0f) {
-  Image img(w, h, 1, SampleType::f32);
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(lo, hi);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) img.row<float>(y)[x] = u(rng);
-  return img;
-}
-
-Image filled(int w, int h, float v) {
-  Image img(w, h, 1, SampleType::f32);
-  for (int y = 0; y < h; ++y) std::fill_n(img.row<float>(y), w, v);
-  return img;
-}
 
 // An image whose pixel value is its source column, to follow pixels through removals.
 Image column_index(int w, int h) {
@@ -113,7 +102,7 @@ TEST(SeamCarving, RemovesExactlyKConnectedSeams) {
   Image img(64, 48, 3, SampleType::u8);
   std::mt19937 rng(3);
   for (std::size_t i = 0; i < img.size_bytes(); ++i) img.data()[i] = static_cast<std::byte>(rng() & 0xff);
-  const Image sig = noise_grey(64, 48, 4, 0.01f, 0.99f);
+  const Image sig = noise_f32(64, 48, 4, 0.01f, 0.99f);
   const auto seams = retarget::find_seams(img, sig, 25);
   ASSERT_EQ(seams.size(), 25u);
   expect_valid_sequential(seams, 64, 48);
@@ -126,8 +115,8 @@ TEST(SeamCarving, RemovesExactlyKConnectedSeams) {
 TEST(SeamCarving, EverySeamIsAMinimumSeam) {
   // Many seams over a small image exercise the incremental update and the hole compaction.
   const int w = 90, h = 40, k = 80;
-  const Image img = noise_grey(w, h, 11);
-  const Image sig = noise_grey(w, h, 12, 0.02f, 0.98f);
+  const Image img = noise_f32(w, h, 11);
+  const Image sig = noise_f32(w, h, 12, 0.02f, 0.98f);
   const auto seams = retarget::find_seams(img, sig, k);
   expect_valid_sequential(seams, w, h);
   Reference ref;
@@ -145,31 +134,31 @@ TEST(SeamCarving, EverySeamIsAMinimumSeam) {
 }
 
 TEST(SeamCarving, CountMayEqualTheWidth) {
-  const Image img = noise_grey(7, 5, 1);
-  const auto seams = retarget::find_seams(img, noise_grey(7, 5, 2, 0.1f, 0.9f), 7);
+  const Image img = noise_f32(7, 5, 1);
+  const auto seams = retarget::find_seams(img, noise_f32(7, 5, 2, 0.1f, 0.9f), 7);
   ASSERT_EQ(seams.size(), 7u);
   for (int y = 0; y < 5; ++y) EXPECT_EQ(seams.back()[y], 0);
   EXPECT_THROW(retarget::remove_seams(img, seams), Error);  // nothing would be left
 }
 
 TEST(SeamCarving, HandlesOneRowAndOneColumnImages) {
-  const auto single = retarget::find_seams(noise_grey(1, 1, 1), filled(1, 1, 0.5f), 1);
+  const auto single = retarget::find_seams(noise_f32(1, 1, 1), filled(1, 1, 0.5f), 1);
   ASSERT_EQ(single.size(), 1u);
   EXPECT_EQ(single[0], Seam{0});
   Image row = filled(6, 1, 0.5f);
   row.row<float>(0)[4] = 0.1f;  // the cheapest pixel of the row goes first
-  const auto seams = retarget::find_seams(noise_grey(6, 1, 2), row, 3, {.significance_weight = 100.0f});
+  const auto seams = retarget::find_seams(noise_f32(6, 1, 2), row, 3, {.significance_weight = 100.0f});
   ASSERT_EQ(seams.size(), 3u);
   EXPECT_EQ(seams[0], Seam{4});
   EXPECT_EQ(retarget::remove_seams(row, seams).width(), 3);
-  const auto column = retarget::find_seams(noise_grey(1, 7, 3), filled(1, 7, 0.5f), 1);
+  const auto column = retarget::find_seams(noise_f32(1, 7, 3), filled(1, 7, 0.5f), 1);
   EXPECT_EQ(column[0], Seam(7, 0));
 }
 
 TEST(SeamCarving, NeverCrossesAProtectedBlobWhileAnotherPathExists) {
   const int w = 60, h = 40;
-  const Image img = noise_grey(w, h, 21);
-  Image sig = noise_grey(w, h, 22, 0.0f, 0.05f);  // low significance: the blob would attract seams
+  const Image img = noise_f32(w, h, 21);
+  Image sig = noise_f32(w, h, 22, 0.0f, 0.05f);  // low significance: the blob would attract seams
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) sig.row<float>(y)[x] = std::max(sig.row<float>(y)[x], 1.0f / 255);
   Image mask(w, h, 1, SampleType::f32);
@@ -191,8 +180,8 @@ TEST(SeamCarving, NeverCrossesAProtectedBlobWhileAnotherPathExists) {
 
 TEST(SeamCarving, PassesThroughTheGapsOfProtectedBars) {
   const int w = 40, h = 60;
-  const Image img = noise_grey(w, h, 31);
-  Image sig = noise_grey(w, h, 32, 0.01f, 0.5f);
+  const Image img = noise_f32(w, h, 31);
+  Image sig = noise_f32(w, h, 32, 0.01f, 0.5f);
   // Three protected bars across the whole width, each with a one-pixel gap a seam can reach.
   const int rows[3] = {10, 30, 50}, gaps[3] = {8, 20, 12};
   for (int b = 0; b < 3; ++b)
@@ -209,8 +198,8 @@ TEST(SeamCarving, PassesThroughTheGapsOfProtectedBars) {
 
 TEST(SeamCarving, DiscardedStripeVanishesFirst) {
   const int w = 50, h = 30, x0 = 20, stripe = 6;
-  const Image img = noise_grey(w, h, 41);
-  Image sig = noise_grey(w, h, 42, 0.2f, 0.9f);
+  const Image img = noise_f32(w, h, 41);
+  Image sig = noise_f32(w, h, 42, 0.2f, 0.9f);
   for (int y = 0; y < h; ++y)
     for (int x = x0; x < x0 + stripe; ++x) sig.row<float>(y)[x] = 0.0f;
   const auto seams = retarget::find_seams(img, sig, stripe);
@@ -225,8 +214,8 @@ TEST(SeamCarving, DiscardedStripeVanishesFirst) {
 
 TEST(SeamCarving, FlatHalfGoesBeforeTexturedHalf) {
   const int w = 80, h = 40;
-  Image img = noise_grey(w, h, 51);
-  Image sig = noise_grey(w, h, 52, 0.4f, 0.9f);
+  Image img = noise_f32(w, h, 51);
+  Image sig = noise_f32(w, h, 52, 0.4f, 0.9f);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w / 2; ++x) {
       img.row<float>(y)[x] = 0.5f;
@@ -243,13 +232,13 @@ TEST(SeamCarving, WithoutForwardEnergyOnlySignificanceCounts) {
   for (int y = 0; y < h; ++y) sig.row<float>(y)[17] = 0.1f;
   retarget::SeamOptions opt;
   opt.forward_energy = false;
-  const auto seams = retarget::find_seams(noise_grey(w, h, 5), sig, 1, opt);
+  const auto seams = retarget::find_seams(noise_f32(w, h, 5), sig, 1, opt);
   for (int y = 0; y < h; ++y) EXPECT_EQ(seams[0][y], 17);
 }
 
 TEST(SeamCarving, SeamsInSourceAreDisjointAndMatchRemoval) {
   const int w = 45, h = 25, k = 30;
-  const auto seams = retarget::find_seams(noise_grey(w, h, 61), noise_grey(w, h, 62, 0.05f, 0.95f), k);
+  const auto seams = retarget::find_seams(noise_f32(w, h, 61), noise_f32(w, h, 62, 0.05f, 0.95f), k);
   const auto source = retarget::seams_in_source(seams, w);
   ASSERT_EQ(source.size(), static_cast<std::size_t>(k));
   const Image kept = retarget::remove_seams(column_index(w, h), seams);
@@ -326,7 +315,7 @@ TEST(SeamCarving, InsertionAtTheLastColumnDuplicates) {
 
 TEST(SeamCarving, RemoveWorksForEveryTypeAndChannelCount) {
   const int w = 10, h = 4;
-  const auto seams = retarget::find_seams(noise_grey(w, h, 8), filled(w, h, 0.5f), 3);
+  const auto seams = retarget::find_seams(noise_f32(w, h, 8), filled(w, h, 0.5f), 3);
   for (SampleType t : {SampleType::u8, SampleType::u16, SampleType::f32})
     for (int c = 1; c <= 4; ++c) {
       Image img(w, h, c, t);
@@ -338,7 +327,7 @@ TEST(SeamCarving, RemoveWorksForEveryTypeAndChannelCount) {
 }
 
 TEST(SeamCarving, RejectsBadArguments) {
-  const Image img = noise_grey(10, 5, 1);
+  const Image img = noise_f32(10, 5, 1);
   const Image sig = filled(10, 5, 0.5f);
   EXPECT_THROW(retarget::find_seams(img, sig, 11), Error);
   EXPECT_THROW(retarget::find_seams(img, sig, -1), Error);
@@ -356,7 +345,7 @@ TEST(SeamCarving, RejectsBadArguments) {
 }
 
 TEST(SeamCarving, ReportsProgressAndHonoursCancellation) {
-  const Image img = noise_grey(120, 80, 2);
+  const Image img = noise_f32(120, 80, 2);
   const Image sig = filled(120, 80, 0.5f);
   std::stop_source stop;
   stop.request_stop();

@@ -7,6 +7,7 @@
 
 #include "retarget/error.hpp"
 #include "retarget/session.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 
@@ -52,7 +53,8 @@ TEST(Session, JsonRoundTripIsExact) {
 }
 
 TEST(Session, FileRoundTripKeepsThePhotoNextToTheSidecar) {
-  const fs::path dir = fs::temp_directory_path() / ("retarget_session_" + std::to_string(getpid()));
+  const retarget::test::TempDir temp("retarget-session");
+  const fs::path& dir = temp.path();
   fs::create_directories(dir / "shoot");
   retarget::Session s = sample_session();
   s.photo = dir / "shoot" / "field.jpg";
@@ -66,7 +68,6 @@ TEST(Session, FileRoundTripKeepsThePhotoNextToTheSidecar) {
   const retarget::Session r = retarget::load_session(moved / "field.jpg.retarget.json");
   EXPECT_EQ(r.photo, moved / "field.jpg");
   EXPECT_EQ(r.strokes.size(), 2u);
-  fs::remove_all(dir);
 }
 
 TEST(Session, MalformedFilesAreRejectedWithAReason) {

@@ -9,9 +9,12 @@
 
 #include "retarget/error.hpp"
 #include "retarget/similarity.hpp"
+#include "support/images.hpp"
 
 using retarget::Image;
 using retarget::SampleType;
+
+using retarget::test::crop;
 
 namespace {
 
@@ -30,13 +33,6 @@ Image test_image(int w, int h, std::uint32_t seed) {
   return img;
 }
 
-Image crop(const Image& src, int x0, int w) {
-  Image out(w, src.height(), src.channels(), src.type());
-  for (int y = 0; y < src.height(); ++y)
-    std::copy_n(src.row<float>(y) + x0 * src.channels(), w * src.channels(), out.row<float>(y));
-  return out;
-}
-
 }  // namespace
 
 TEST(Similarity, IdenticalImagesScoreZero) {
@@ -48,7 +44,7 @@ TEST(Similarity, IdenticalImagesScoreZero) {
 
 TEST(Similarity, CropIsCoherentButIncomplete) {
   const Image a = test_image(160, 80, 2);
-  const Image half = crop(a, 0, 80);
+  const Image half = crop(a, 0, 0, 80, a.height());
   const auto s = retarget::bidirectional_similarity(a, half);
   EXPECT_LT(s.coherence, 1e-4);                        // every patch of the crop exists in the source
   EXPECT_GT(s.completeness, 20 * s.coherence + 1e-3);  // the other half's patches are gone
@@ -61,8 +57,8 @@ TEST(Similarity, NoiseIsIncoherent) {
   std::normal_distribution<float> n(0.0f, 0.2f);
   for (int y = 0; y < noisy.height(); ++y)
     for (int i = 0; i < noisy.width() * 3; ++i) noisy.row<float>(y)[i] += n(rng);
-  const auto clean = retarget::bidirectional_similarity(a, crop(a, 10, 100));
-  const auto bad = retarget::bidirectional_similarity(a, crop(noisy, 10, 100));
+  const auto clean = retarget::bidirectional_similarity(a, crop(a, 10, 0, 100, a.height()));
+  const auto bad = retarget::bidirectional_similarity(a, crop(noisy, 10, 0, 100, noisy.height()));
   EXPECT_GT(bad.coherence, 10 * clean.coherence + 0.01);
 }
 

@@ -23,6 +23,7 @@
 #include "retarget/image.hpp"
 #include "retarget/io.hpp"
 #include "retarget/smoothing.hpp"
+#include "support/samples.hpp"
 
 namespace retarget {
 namespace {
@@ -469,7 +470,7 @@ TEST(Smoothing, MaxSideApproximatesFullSize) {
 // background is already out of focus, so there is less texture to remove).
 TEST(Smoothing, RealSamplesLoseMostOfTheirGradient) {
   for (auto [name, bound] : {std::pair{"grass.png", 0.35}, {"dandelions.jpg", 0.5}}) {
-    const std::filesystem::path path = std::filesystem::path(RETARGET_SAMPLES_DIR) / name;
+    const std::filesystem::path path = test::sample_path(name);
     const Image in = load_photo(path).pixels;
     const Image out = smooth_structure(in);
     ASSERT_EQ(out.channels(), in.channels());

@@ -5,11 +5,14 @@
 
 #include "retarget/error.hpp"
 #include "retarget/strokes.hpp"
+#include "support/images.hpp"
 
 using retarget::Image;
 using retarget::SampleType;
 using retarget::Stroke;
 using retarget::StrokeTool;
+
+using retarget::test::filled;
 
 namespace {
 
@@ -20,13 +23,6 @@ Stroke line(StrokeTool tool, float x0, float y0, float x1, float y1, float radiu
   s.hardness = hardness;
   s.points = {{x0, y0}, {x1, y1}};
   return s;
-}
-
-Image filled(int w, int h, float v) {
-  Image img(w, h, 1, SampleType::f32);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) img.row<float>(y)[x] = v;
-  return img;
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include "cv_bridge.hpp"
 #include "retarget/error.hpp"
 #include "retarget/io.hpp"
+#include "support/samples.hpp"
 #include "synthesis_steps.hpp"
 
 namespace retarget {
@@ -21,7 +22,7 @@ using detail::LevelPlan;
 using detail::Regions;
 
 Image sample_f32() {
-  const Photo p = load_photo(std::filesystem::path(RETARGET_SAMPLES_DIR) / "dandelions.jpg");
+  const Photo p = load_photo(test::sample_path("dandelions.jpg"));
   return convert(p.pixels, SampleType::f32);
 }
 

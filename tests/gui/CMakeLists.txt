@@ -8,6 +8,7 @@ target_link_libraries(retarget_gui_tests PRIVATE retarget_gui_model retarget_cor
 # GLFW key constants for the shortcut tests come from the model's (header-only) GLFW include path.
 target_compile_definitions(retarget_gui_tests PRIVATE ${RETARGET_TEST_DEFINITIONS})
 target_compile_options(retarget_gui_tests PRIVATE ${RETARGET_WARNINGS})
+target_include_directories(retarget_gui_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # support/
 gtest_discover_tests(retarget_gui_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
 
 add_test(NAME gui_e2e_studio

@@ -8,6 +8,7 @@
 
 #include "engine_session.hpp"
 #include "retarget/io.hpp"
+#include "support/samples.hpp"
 
 namespace {
 
@@ -17,7 +18,7 @@ using studio::JobKey;
 
 retarget::Photo small_sample() {
   // The bundled sample, box-shrunk to 125x70 so a full run takes well under a second.
-  retarget::Photo p = retarget::load_photo(std::string(RETARGET_SAMPLES_DIR) + "/dandelions.jpg");
+  retarget::Photo p = retarget::load_photo(retarget::test::sample_path("dandelions.jpg"));
   const int f = 4, w = p.pixels.width() / f, h = p.pixels.height() / f, c = p.pixels.channels();
   retarget::Image out(w, h, c, retarget::SampleType::u8);
   for (int y = 0; y < h; ++y)

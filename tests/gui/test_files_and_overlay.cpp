@@ -8,19 +8,11 @@
 #include "recent_files.hpp"
 #include "resources.hpp"
 #include "stroke_overlay.hpp"
+#include "support/temp_dir.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
-
-fs::path temp_dir(const char* name) {
-  const fs::path d =
-      fs::temp_directory_path() / (std::string("retarget_gui_") + name + "_" +
-                                   std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
 
 TEST(RecentFiles, ConfigDirFollowsXdg) {
   EXPECT_EQ(studio::config_dir("/x/cfg", "/home/u"), fs::path("/x/cfg/retarget-studio"));
@@ -40,7 +32,8 @@ TEST(RecentFiles, MostRecentFirstNoDuplicatesBounded) {
 }
 
 TEST(RecentFiles, SaveLoadAndBadFiles) {
-  const fs::path d = temp_dir("recent");
+  const retarget::test::TempDir temp("retarget-gui-recent");
+  const fs::path& d = temp.path();
   const fs::path file = d / "sub" / "recent.json";
   studio::RecentFiles r;
   r.add("/a/one.jpg");
@@ -53,11 +46,11 @@ TEST(RecentFiles, SaveLoadAndBadFiles) {
   EXPECT_FALSE(back.load(d / "bad.json"));
   EXPECT_TRUE(back.paths().empty());
   EXPECT_FALSE(back.load(d / "missing.json"));
-  fs::remove_all(d);
 }
 
 TEST(Resources, InstalledPrefixFirstThenSourceTree) {
-  const fs::path d = temp_dir("res");
+  const retarget::test::TempDir temp("retarget-gui-res");
+  const fs::path& d = temp.path();
   fs::create_directories(d / "prefix" / "bin");
   fs::create_directories(d / "prefix" / "share" / "retarget-studio" / "samples");
   fs::create_directories(d / "src" / "samples");
@@ -68,7 +61,6 @@ TEST(Resources, InstalledPrefixFirstThenSourceTree) {
   EXPECT_EQ(studio::find_resource(dirs, "samples/x.jpg"),
             d / "prefix" / "share" / "retarget-studio" / "samples" / "x.jpg");
   EXPECT_FALSE(studio::find_resource(dirs, "samples/none.jpg"));
-  fs::remove_all(d);
 }
 
 TEST(FrameStats, SummariesAndBusyFrames) {

@@ -8,6 +8,7 @@
 
 #include "document.hpp"
 #include "retarget/error.hpp"
+#include "support/temp_dir.hpp"
 
 namespace {
 
@@ -30,14 +31,8 @@ retarget::Stroke stroke(retarget::StrokeTool tool, float x, float y, float r) {
 
 class SessionState : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("retarget_gui_session_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-            "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  retarget::test::TempDir temp_{"retarget-gui-session"};
+  const fs::path& dir_ = temp_.path();
 };
 
 TEST_F(SessionState, RoundTripThroughDocument) {
