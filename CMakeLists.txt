@@ -18,8 +18,12 @@ set_property(CACHE RETARGET_WITH_GUI PROPERTY STRINGS ON OFF AUTO)
 option(RETARGET_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(RETARGET_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(RETARGET_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RETARGET_WERROR "Treat compiler warnings in our C++ code as errors (CI's second build)" OFF)
 
 set(RETARGET_WARNINGS -Wall -Wextra -Wpedantic)
+if(RETARGET_WERROR)
+  list(APPEND RETARGET_WARNINGS -Werror)
+endif()
 if(RETARGET_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
@@ -56,4 +60,4 @@ endif()
 add_subdirectory(packaging)
 
 message(STATUS "Retarget Studio ${PROJECT_VERSION}: CUDA=${RETARGET_CUDA_ENABLED} GUI=${RETARGET_GUI_ENABLED}"
-               " tests=${RETARGET_BUILD_TESTS} sanitize=${RETARGET_SANITIZE}")
+               " tests=${RETARGET_BUILD_TESTS} sanitize=${RETARGET_SANITIZE} werror=${RETARGET_WERROR}")
