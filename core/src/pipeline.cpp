@@ -177,41 +177,60 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
   return rigid;
 }
 
-// The distinct objects join the salient ones where they are not one already (labels after
-// theirs). The strength orders the objects when not all fit: the salient ones first (what the
-// photo is about; their mean saliency is at least min_saliency), then the distinct ones, the most
-// distinct first.
-void add_distinct_objects(const Image& map, const PipelineOptions& options, Image& labels,
-                          std::vector<float>& strength) {
-  Image distinct;
-  std::vector<float> relative;
-  distinct_objects(map, options.distinct_objects, &relative, &distinct);
-  const cv::Mat found = detail::as_mat(distinct);
+// The objects of a further detector (labels 1..count in `found`) join those found so far, with
+// labels after theirs. One that lies largely on an earlier object is the same thing seen again
+// (the stripes of a rider's suit, the spokes of a wheel, the rest of a half-found disc): it grows
+// that object instead. Kept apart, it would be moved rigidly while the rest of its object is
+// squeezed, and the object would come out broken.
+template <class StrengthOf>
+void join_objects(const Image& found_labels, std::size_t count, StrengthOf strength_of, Image& labels,
+                  std::vector<float>& strength) {
+  constexpr double kSameThing = 0.2;  // share of an object's pixels on an earlier one
+  const cv::Mat found = detail::as_mat(found_labels);
   cv::Mat all = detail::as_mat(labels);
-  for (std::size_t i = 0; i < relative.size() && strength.size() < 65535; ++i) {
-    const cv::Mat own = (found == static_cast<int>(i + 1)) & (all == 0);
-    if (cv::countNonZero(own) == 0) continue;
-    strength.push_back(relative[i] * options.objects.min_saliency * 0.999f);
+  for (std::size_t i = 0; i < count && strength.size() < 65535; ++i) {
+    const cv::Mat mine = found == static_cast<int>(i + 1);
+    const cv::Mat own = mine & (all == 0);
+    const int area = cv::countNonZero(mine), free = cv::countNonZero(own);
+    if (free == 0) continue;
+    if (area - free > kSameThing * area) {
+      std::vector<int> shared(strength.size() + 1, 0);
+      for (int y = 0; y < all.rows; ++y) {
+        const std::uint8_t* m = mine.ptr<std::uint8_t>(y);
+        const std::uint16_t* l = all.ptr<std::uint16_t>(y);
+        for (int x = 0; x < all.cols; ++x)
+          if (m[x] && l[x]) ++shared[l[x]];
+      }
+      all.setTo(static_cast<int>(std::max_element(shared.begin(), shared.end()) - shared.begin()), own);
+      continue;
+    }
+    strength.push_back(strength_of(i));
     all.setTo(static_cast<int>(strength.size()), own);
   }
 }
 
-// The thin structures join the other objects where they are not one already. When not all
-// objects fit, they come after the salient objects (what the photo is about) and before the
-// distinct ones (whose strength is below 0.999 min_saliency): a pole or a stem costs few columns.
+// The strength orders the objects when not all fit: the salient ones first (what the photo is
+// about; their mean saliency is at least min_saliency), then the thin structures (a pole or a
+// stem costs few columns), then the distinct ones, the most distinct first.
+void add_distinct_objects(const Image& map, const PipelineOptions& options, Image& labels,
+                          std::vector<float>& strength) {
+  Image found;
+  std::vector<float> relative;
+  distinct_objects(map, options.distinct_objects, &relative, &found);
+  const float s = options.objects.min_saliency;
+  join_objects(
+      found, relative.size(), [&](std::size_t i) { return relative[i] * s * 0.999f; }, labels, strength);
+}
+
 void add_thin_structures(const Image& photo, const PipelineOptions& options, Image& labels,
                          std::vector<float>& strength) {
+  Image found;
   std::vector<float> relative;
-  Image found_labels;
-  thin_structures(photo, options.thin_structures, &relative, &found_labels);
-  const cv::Mat found = detail::as_mat(found_labels);
-  cv::Mat all = detail::as_mat(labels);
-  for (std::size_t i = 0; i < relative.size() && strength.size() < 65535; ++i) {
-    const cv::Mat own = (found == static_cast<int>(i + 1)) & (all == 0);
-    if (cv::countNonZero(own) == 0) continue;
-    strength.push_back(options.objects.min_saliency * (0.999f + 0.0009f * relative[i]));
-    all.setTo(static_cast<int>(strength.size()), own);
-  }
+  thin_structures(photo, options.thin_structures, &relative, &found);
+  const float s = options.objects.min_saliency;
+  join_objects(
+      found, relative.size(), [&](std::size_t i) { return s * (0.999f + 0.0009f * relative[i]); }, labels,
+      strength);
 }
 
 std::shared_ptr<const Image> share(Image img) {
