@@ -10,6 +10,7 @@
 
 #include "components.hpp"
 #include "cv_bridge.hpp"
+#include "object_labels.hpp"
 #include "retarget/error.hpp"
 
 namespace retarget {
@@ -177,38 +178,6 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
   return rigid;
 }
 
-// The objects of a further detector (labels 1..count in `found`) join those found so far, with
-// labels after theirs. One that lies largely on an earlier object is the same thing seen again
-// (the stripes of a rider's suit, the spokes of a wheel, the rest of a half-found disc): it grows
-// that object instead. Kept apart, it would be moved rigidly while the rest of its object is
-// squeezed, and the object would come out broken.
-template <class StrengthOf>
-void join_objects(const Image& found_labels, std::size_t count, StrengthOf strength_of, Image& labels,
-                  std::vector<float>& strength) {
-  constexpr double kSameThing = 0.2;  // share of an object's pixels on an earlier one
-  const cv::Mat found = detail::as_mat(found_labels);
-  cv::Mat all = detail::as_mat(labels);
-  for (std::size_t i = 0; i < count && strength.size() < 65535; ++i) {
-    const cv::Mat mine = found == static_cast<int>(i + 1);
-    const cv::Mat own = mine & (all == 0);
-    const int area = cv::countNonZero(mine), free = cv::countNonZero(own);
-    if (free == 0) continue;
-    if (area - free > kSameThing * area) {
-      std::vector<int> shared(strength.size() + 1, 0);
-      for (int y = 0; y < all.rows; ++y) {
-        const std::uint8_t* m = mine.ptr<std::uint8_t>(y);
-        const std::uint16_t* l = all.ptr<std::uint16_t>(y);
-        for (int x = 0; x < all.cols; ++x)
-          if (m[x] && l[x]) ++shared[l[x]];
-      }
-      all.setTo(static_cast<int>(std::max_element(shared.begin(), shared.end()) - shared.begin()), own);
-      continue;
-    }
-    strength.push_back(strength_of(i));
-    all.setTo(static_cast<int>(strength.size()), own);
-  }
-}
-
 // The strength orders the objects when not all fit: the salient ones first (what the photo is
 // about; their mean saliency is at least min_saliency), then the thin structures (a pole or a
 // stem costs few columns), then the distinct ones, the most distinct first.
@@ -217,9 +186,8 @@ void add_distinct_objects(const Image& map, const PipelineOptions& options, Imag
   Image found;
   std::vector<float> relative;
   distinct_objects(map, options.distinct_objects, &relative, &found);
-  const float s = options.objects.min_saliency;
-  join_objects(
-      found, relative.size(), [&](std::size_t i) { return relative[i] * s * 0.999f; }, labels, strength);
+  for (float& r : relative) r *= options.objects.min_saliency * 0.999f;
+  detail::join_objects(found, relative, labels, strength);
 }
 
 void add_thin_structures(const Image& photo, const PipelineOptions& options, Image& labels,
@@ -227,10 +195,8 @@ void add_thin_structures(const Image& photo, const PipelineOptions& options, Ima
   Image found;
   std::vector<float> relative;
   thin_structures(photo, options.thin_structures, &relative, &found);
-  const float s = options.objects.min_saliency;
-  join_objects(
-      found, relative.size(), [&](std::size_t i) { return s * (0.999f + 0.0009f * relative[i]); }, labels,
-      strength);
+  for (float& r : relative) r = options.objects.min_saliency * (0.999f + 0.0009f * r);
+  detail::join_objects(found, relative, labels, strength);
 }
 
 std::shared_ptr<const Image> share(Image img) {

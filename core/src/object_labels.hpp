@@ -1,0 +1,20 @@
+// Private to core: how the objects of one detector join those of the detectors before it.
+#pragma once
+
+#include <vector>
+
+#include "retarget/image.hpp"
+
+namespace retarget::detail {
+
+// The objects of a further detector (`found`: u16 labels 1..n, `found_strength` their n
+// strengths) join those found so far (`labels`, u16 of the same size, and `strength`), with labels
+// after theirs, where they are not one already. One that lies largely (more than a fifth of its
+// pixels) on an earlier object is the same thing seen again (the stripes of a rider's suit, the
+// spokes of a wheel, the rest of a half-found disc): it grows the earlier object it shares most
+// pixels with instead. Kept apart, it would be moved rigidly while the rest of its object is
+// squeezed, and the object would come out broken.
+void join_objects(const Image& found, const std::vector<float>& found_strength, Image& labels,
+                  std::vector<float>& strength);
+
+}  // namespace retarget::detail

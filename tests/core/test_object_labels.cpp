@@ -1,0 +1,52 @@
+// Objects of a later detector join the earlier ones: apart where they are apart, as part of an
+// earlier object where they lie largely on it.
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "object_labels.hpp"
+#include "retarget/error.hpp"
+
+using retarget::Image;
+using retarget::SampleType;
+
+namespace {
+
+void fill_box(Image& labels, int x0, int y0, int x1, int y1, std::uint16_t label) {
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) labels.row<std::uint16_t>(y)[x] = label;
+}
+
+int count_label(const Image& labels, std::uint16_t label) {
+  int n = 0;
+  for (int y = 0; y < labels.height(); ++y)
+    for (int x = 0; x < labels.width(); ++x) n += labels.row<std::uint16_t>(y)[x] == label;
+  return n;
+}
+
+}  // namespace
+
+TEST(ObjectLabels, LaterObjectsJoinApartOrAsPartsOfEarlierOnes) {
+  Image labels(100, 60, 1, SampleType::u16);
+  std::vector<float> strength{0.9f, 0.8f};
+  fill_box(labels, 10, 10, 40, 40, 1);  // a subject
+  fill_box(labels, 60, 10, 70, 20, 2);  // a small object
+  Image found(100, 60, 1, SampleType::u16);
+  fill_box(found, 30, 20, 50, 30, 1);  // half on the subject: part of it
+  fill_box(found, 80, 40, 90, 55, 2);  // on nothing: a new object
+  fill_box(found, 62, 12, 68, 18, 3);  // wholly inside the small object: nothing new
+  fill_box(found, 68, 10, 78, 20, 4);  // a fifth of it on the small object: still its own
+  retarget::detail::join_objects(found, {0.5f, 0.4f, 0.3f, 0.2f}, labels, strength);
+  EXPECT_EQ(count_label(labels, 1), 30 * 30 + 10 * 10) << "the subject grows by the part off it";
+  EXPECT_EQ(count_label(labels, 2), 10 * 10);
+  ASSERT_EQ(strength.size(), 4u);
+  EXPECT_FLOAT_EQ(strength[2], 0.4f);
+  EXPECT_EQ(count_label(labels, 3), 10 * 15);
+  EXPECT_FLOAT_EQ(strength[3], 0.2f);
+  EXPECT_EQ(count_label(labels, 4), 8 * 10) << "its pixels off the small object";
+  EXPECT_EQ(labels.row<std::uint16_t>(25)[45], 1);
+
+  Image wrong(10, 10, 1, SampleType::u8);
+  EXPECT_THROW(retarget::detail::join_objects(wrong, {}, labels, strength), retarget::Error);
+}
