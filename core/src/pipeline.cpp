@@ -190,11 +190,11 @@ void add_distinct_objects(const Image& map, const PipelineOptions& options, Imag
   detail::join_objects(found, relative, labels, strength);
 }
 
-void add_thin_structures(const Image& photo, const PipelineOptions& options, Image& labels,
-                         std::vector<float>& strength) {
+void add_thin_structures(const Image& photo, const Image& tmask, const PipelineOptions& options,
+                         Image& labels, std::vector<float>& strength) {
   Image found;
   std::vector<float> relative;
-  thin_structures(photo, options.thin_structures, &relative, &found);
+  thin_structures(photo, tmask, options.thin_structures, &relative, &found);
   for (float& r : relative) r = options.objects.min_saliency * (0.999f + 0.0009f * r);
   detail::join_objects(found, relative, labels, strength);
 }
@@ -526,7 +526,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
           if (distinctness_.empty())
             distinctness_ = patch_distinctness(small_photo, options_.distinctness, job);
           add_distinct_objects(distinctness_, options_, labels, object_strength_);
-          add_thin_structures(small_photo, options_, labels, object_strength_);
+          add_thin_structures(small_photo, small_tmask, options_, labels, object_strength_);
           object_labels_ = resized(labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
         }
       }

@@ -19,10 +19,10 @@ void check(const Image& photo, const ThinStructureOptions& o) {
   if (photo.empty()) throw Error(ErrorKind::usage, "thin_structures: the photo is empty");
   const auto in = [](float v, float lo, float hi) { return std::isfinite(v) && v >= lo && v <= hi; };
   if (o.max_offset < 1 || o.max_offset > 16 || !in(o.min_contrast, 0.0f, 1000.0f) ||
-      !in(o.contrast_ratio, 0.0f, 100.0f) || !in(o.max_angle, 0.0f, 45.0f) || o.angles < 1 || o.angles > 31 ||
-      !in(o.window, 0.0f, 1.0f) || !in(o.min_fill, 0.0f, 1.0f) || !in(o.min_length, 0.0f, 1.0f) ||
-      !in(o.max_length, o.min_length, 1.0f) || !in(o.max_width, 1.0f, 1000.0f) || o.max_count < 1 ||
-      !in(o.attach, 0.0f, 0.5f))
+      !in(o.contrast_ratio, 0.0f, 100.0f) || !in(o.texture_ratio, 0.0f, 100.0f) ||
+      !in(o.max_angle, 0.0f, 45.0f) || o.angles < 1 || o.angles > 31 || !in(o.window, 0.0f, 1.0f) ||
+      !in(o.min_fill, 0.0f, 1.0f) || !in(o.min_length, 0.0f, 1.0f) || !in(o.max_length, o.min_length, 1.0f) ||
+      !in(o.max_width, 1.0f, 1000.0f) || o.max_count < 1 || !in(o.attach, 0.0f, 0.5f))
     throw Error(ErrorKind::usage, "thin_structures: an option is out of range");
 }
 
@@ -126,9 +126,12 @@ cv::Mat near_vertical(const cv::Mat& lab, const ThinStructureOptions& o, int* co
 
 }  // namespace
 
-Image thin_structures(const Image& photo, const ThinStructureOptions& o, std::vector<float>* strength,
-                      Image* labels_out) {
+Image thin_structures(const Image& photo, const Image& tmask, const ThinStructureOptions& o,
+                      std::vector<float>* strength, Image* labels_out) {
   check(photo, o);
+  if (!tmask.empty() && (tmask.width() != photo.width() || tmask.height() != photo.height() ||
+                         tmask.channels() != 1 || tmask.type() != SampleType::u8))
+    throw Error(ErrorKind::usage, "thin_structures: the T-mask must be 1-channel u8 of the photo's size");
   const Image lab_image = detail::to_lab(photo);  // as_mat only views: the image must outlive it
   const cv::Mat lab = detail::as_mat(lab_image);
   const int w = lab.cols, h = lab.rows;
@@ -144,6 +147,20 @@ Image thin_structures(const Image& photo, const ThinStructureOptions& o, std::ve
   const int reach = std::max(1, static_cast<int>(std::lround(o.attach * std::min(w, h))));
   const cv::Mat differs = differs_v | differs_h.t() | lines;
   const cv::Mat side = cv::max(side_contrast(lab, o.max_offset), side_contrast(lab_t, o.max_offset).t());
+  // Inside a texture, a structure stands out from the texture's own lines, not just the photo's.
+  const cv::Mat t = tmask.empty() ? cv::Mat() : detail::as_mat(tmask) != 0;
+  float texture_busiest = 0.0f;
+  if (!t.empty() && cv::countNonZero(t) > 0) {
+    cv::Mat in_texture;
+    side.copyTo(in_texture, t);
+    std::vector<float> v;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        if (t.at<std::uint8_t>(y, x)) v.push_back(in_texture.at<float>(y, x));
+    const auto at = v.begin() + static_cast<std::ptrdiff_t>(0.95 * static_cast<double>(v.size() - 1));
+    std::nth_element(v.begin(), at, v.end());
+    texture_busiest = *at;
+  }
   cv::Mat line_labels, stats, centroids;
   const int n = cv::connectedComponentsWithStats(lines, line_labels, stats, centroids, 8, CV_32S);
   Image out(w, h, 1, SampleType::u8);
@@ -172,7 +189,11 @@ Image thin_structures(const Image& photo, const ThinStructureOptions& o, std::ve
     cv::Rect extent = cv::boundingRect(own);
     extent += around.tl();
     if (extent.empty() || detail::spans_image(extent, lines.size())) continue;
-    contrast.push_back(cv::mean(side(around), line)[0]);
+    const double mean_contrast = cv::mean(side(around), line)[0];
+    if (!t.empty() && 2 * cv::countNonZero(line & t(around)) >= cv::countNonZero(line) &&
+        mean_contrast < o.texture_ratio * texture_busiest)
+      continue;
+    contrast.push_back(mean_contrast);
     result(around).setTo(255, own);
     labels_all(around).setTo(static_cast<int>(contrast.size()), own);
   }

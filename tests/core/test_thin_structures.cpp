@@ -85,7 +85,7 @@ TEST(ThinStructures, APoleAndASlantedLegOnGrassAreFound) {
   const Image leg = draw_post(photo, 200.0f, 0.45f * h, 200.0f + lean, 0.85f * h, 3.0f);
   std::vector<float> strength;
   Image labels;
-  const Image found = retarget::thin_structures(photo, {}, &strength, &labels);
+  const Image found = retarget::thin_structures(photo, Image(), {}, &strength, &labels);
   ASSERT_EQ(found.width(), photo.width());
   ASSERT_EQ(labels.height(), photo.height());
   EXPECT_GE(covered(found, pole), 0.9);
@@ -100,6 +100,18 @@ TEST(ThinStructures, APoleAndASlantedLegOnGrassAreFound) {
   for (float s : strength) EXPECT_TRUE(s > 0.0f && s <= 1.0f);
   // Most of the photo is left alone.
   EXPECT_LT(count_set(found), 6 * (count_set(pole) + count_set(leg)));
+
+  // Inside the T-region (all of this photo) a structure must stand out from the texture's own
+  // busiest lines: these do, by far; none would where the bar is set above them.
+  Image all_texture(photo.width(), photo.height(), 1, SampleType::u8);
+  std::memset(all_texture.data(), 255, all_texture.size_bytes());
+  EXPECT_GE(covered(retarget::thin_structures(photo, all_texture, {}, &strength), pole), 0.9);
+  retarget::ThinStructureOptions strict;
+  strict.texture_ratio = 20.0f;
+  retarget::thin_structures(photo, all_texture, strict, &strength);
+  EXPECT_TRUE(strength.empty());
+  retarget::thin_structures(photo, Image(), strict, &strength);
+  EXPECT_FALSE(strength.empty()) << "the bar applies inside the T-region only";
 }
 
 TEST(ThinStructures, EdgesBarsWholeLinesAndTexturesOfLinesAreNone) {
@@ -109,31 +121,33 @@ TEST(ThinStructures, EdgesBarsWholeLinesAndTexturesOfLinesAreNone) {
   draw_post(photo, 60.0f, 40.0f, 60.0f, 130.0f, 24.0f);                 // a bar too wide to be thin
   draw_post(photo, 180.0f, 0.0f, 180.0f, static_cast<float>(h), 3.0f);  // a line across the photo
   std::vector<float> strength;
-  retarget::thin_structures(photo, {}, &strength);
+  retarget::thin_structures(photo, Image(), {}, &strength);
   EXPECT_TRUE(strength.empty()) << strength.size() << " structures";
 
   Image fence = grey_ground(w, h, 120);  // a texture of posts
   for (int k = 0; k < 12; ++k) draw_post(fence, 10.0f + 20.0f * k, 50.0f, 10.0f + 20.0f * k, 140.0f, 3.0f);
-  retarget::thin_structures(fence, {}, &strength);
+  retarget::thin_structures(fence, Image(), {}, &strength);
   EXPECT_TRUE(strength.empty()) << strength.size() << " structures";
   Image one_post = grey_ground(w, h, 120);
   const Image post = draw_post(one_post, 110.0f, 50.0f, 110.0f, 140.0f, 3.0f);
-  EXPECT_GE(covered(retarget::thin_structures(one_post, {}, &strength), post), 0.95);
+  EXPECT_GE(covered(retarget::thin_structures(one_post, Image(), {}, &strength), post), 0.95);
   EXPECT_EQ(strength.size(), 1u);
 }
 
 TEST(ThinStructures, RejectsBadInput) {
-  EXPECT_THROW(retarget::thin_structures(Image()), retarget::Error);
+  EXPECT_THROW(retarget::thin_structures(Image(), Image()), retarget::Error);
+  EXPECT_THROW(retarget::thin_structures(grey_ground(32, 32, 100), Image(16, 16, 1, SampleType::u8)),
+               retarget::Error);
   const Image photo = grey_ground(32, 32, 100);
   retarget::ThinStructureOptions bad;
   bad.max_length = bad.min_length / 2;
-  EXPECT_THROW(retarget::thin_structures(photo, bad), retarget::Error);
+  EXPECT_THROW(retarget::thin_structures(photo, Image(), bad), retarget::Error);
   bad = {};
   bad.max_offset = 0;
-  EXPECT_THROW(retarget::thin_structures(photo, bad), retarget::Error);
+  EXPECT_THROW(retarget::thin_structures(photo, Image(), bad), retarget::Error);
   bad = {};
   bad.min_fill = std::nanf("");
-  EXPECT_THROW(retarget::thin_structures(photo, bad), retarget::Error);
+  EXPECT_THROW(retarget::thin_structures(photo, Image(), bad), retarget::Error);
 }
 
 // A post on grass (the whole-image rule re-synthesizes everything else) comes out of the

@@ -4,7 +4,7 @@
 // pixel is on a thin structure where it differs from the pixels a short way to both sides of it;
 // a structure is a long run of such pixels along one direction.
 //
-//   retarget::Image lines = retarget::thin_structures(photo, {}, &strength, &labels);  // u8 0/255
+//   retarget::Image lines = retarget::thin_structures(photo, tmask, {}, &strength, &labels);  // u8 0/255
 #pragma once
 
 #include <vector>
@@ -22,6 +22,9 @@ struct ThinStructureOptions {
   // differ from their sides, and only what stands out above it is a structure.
   float min_contrast = 8.0f;
   float contrast_ratio = 1.0f;
+  // A structure lying mostly in the T-region differs from its sides by at least texture_ratio
+  // times the T-region's own 95th percentile on average: it stands out from the texture's lines.
+  float texture_ratio = 1.25f;
   // Directions searched: within max_angle degrees of vertical (and, on the transposed photo, of
   // horizontal), in `angles` steps.
   float max_angle = 24.0f;
@@ -44,11 +47,12 @@ struct ThinStructureOptions {
 };
 
 // The thin structures of `photo` (RGB or grey, any sample type) as a u8 mask of its size (255 =
-// structure), with each structure's mean contrast relative to the strongest one's (in (0,1]) in
-// `strength` and its labels (u16, 0 = none, k = the k-th structure) in `labels` when given.
-// Structures touching two opposite borders are scenery. Throws Error(usage) for an empty photo
-// or options out of range.
-Image thin_structures(const Image& photo, const ThinStructureOptions& options = {},
+// structure); `tmask` (u8 of the photo's size, non-zero = T-region; may be empty) sets the bar
+// for structures inside the texture (texture_ratio), with each structure's mean contrast relative to the
+// strongest one's (in (0,1]) in `strength` and its labels (u16, 0 = none, k = the k-th structure) in `labels`
+// when given. Structures touching two opposite borders are scenery. Throws Error(usage) for an empty photo or
+// options out of range.
+Image thin_structures(const Image& photo, const Image& tmask, const ThinStructureOptions& options = {},
                       std::vector<float>* strength = nullptr, Image* labels = nullptr);
 
 }  // namespace retarget
