@@ -29,6 +29,7 @@ struct InputOptions {
   std::filesystem::path input;
   std::filesystem::path tmask, tmask_add, tmask_remove, protect, discard;  // PNG masks, non-zero = apply
   std::filesystem::path significance;  // replaces the computed significance
+  std::filesystem::path strokes;       // an editor session whose strokes apply after the masks
   std::filesystem::path dump_dir, report;
   bool quiet = false;
   bool overwrite = false;

@@ -85,6 +85,8 @@ void add_input_options(CLI::App& app, retarget::cli::InputOptions& in) {
   app.add_option("--discard", in.discard, "Mask of pixels to remove first (significance 0)");
   app.add_option("--significance", in.significance,
                  "8-bit map replacing the computed significance: 255 = protect, 0 = remove first");
+  app.add_option("--strokes", in.strokes,
+                 "Apply the brush strokes of an editor session (PHOTO.retarget.json) after the masks");
   app.add_option("--dump-dir", in.dump_dir, "Write every intermediate image here");
   app.add_option("--report", in.report, "Write per-stage times, sizes and methods as JSON");
   app.add_option("--max-megapixels", in.max_megapixels, "Refuse photos larger than this")

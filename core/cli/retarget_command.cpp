@@ -17,6 +17,7 @@
 #include "retarget/io.hpp"
 #include "retarget/op_plan.hpp"
 #include "retarget/plan_overlay.hpp"
+#include "retarget/session.hpp"
 #include "retarget/significance.hpp"
 #include "retarget/visualize.hpp"
 
@@ -77,6 +78,8 @@ PipelineEdits load_edits(const InputOptions& in, const LoadOptions& lo, int widt
   Image sig;
   mask(in.significance, sig);
   if (!sig.empty()) e.significance = significance_from_map(sig);
+  // The editor saves strokes in photo pixels, so they apply to the photo as they are.
+  if (!in.strokes.empty()) e.strokes = load_session(in.strokes).strokes;
   return e;
 }
 

@@ -18,6 +18,7 @@
 #include "cli_runner.hpp"
 #include "retarget/exif.hpp"
 #include "retarget/io.hpp"
+#include "retarget/session.hpp"
 #include "support/samples.hpp"
 #include "support/temp_dir.hpp"
 
@@ -446,4 +447,30 @@ TEST_F(CliTest, EvalRefusesBadRequestsWithOneLineAndNoFiles) {
     EXPECT_EQ(cli_test::line_count(r.err), 1) << r.err;
     EXPECT_FALSE(fs::exists(out)) << args[3];
   }
+}
+
+// An editor session's strokes apply to a headless run: an eraser stroke takes its disc out of
+// the T-mask, a brush stroke puts its disc in; a malformed session is one line and exit 3.
+TEST_F(CliTest, AppliesTheStrokesOfAnEditorSession) {
+  const fs::path photo = kSamples / "grass.png";
+  retarget::Session session;
+  session.photo = photo;
+  retarget::Stroke erase{
+      retarget::StrokeTool::tmask_remove, 40.0f, 1.0f, {{150.0f, 150.0f}, {200.0f, 150.0f}}};
+  session.strokes.push_back(erase);
+  retarget::save_session(path("grass.png.retarget.json"), session);
+  const auto r = run({"analyze", photo.string(), "--strokes", path("grass.png.retarget.json").string(),
+                      "--dump-dir", path("dump").string(), "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const retarget::Image tmask = retarget::load_photo(path("dump") / "tmask.png").pixels;
+  const auto at = [&](int x, int y) { return tmask.row<std::uint8_t>(y)[x * tmask.channels()]; };
+  EXPECT_EQ(at(175, 150), 0) << "the erased disc is still texture";
+  EXPECT_EQ(at(150, 120), 0);
+  EXPECT_EQ(at(400, 400), 255) << "grass away from the stroke is texture";
+
+  std::ofstream(path("bad.retarget.json")) << "{\"version\": 1, \"strokes\": [{\"tool\": \"nope\"}]}";
+  const auto bad = run({"analyze", photo.string(), "--strokes", path("bad.retarget.json").string(),
+                        "--dump-dir", path("dump2").string(), "-q"});
+  EXPECT_EQ(bad.exit_code, 3);
+  EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
 }
