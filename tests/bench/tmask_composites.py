@@ -19,7 +19,8 @@ family is in both halves (host families too from 36 cases on).
 
 Usage:
   tests/bench/tmask_composites.py [--cases 40] [--seed 1] [--jobs 2] [--work /tmp/tmaskcomp]
-  tests/bench/tmask_composites.py --real DIR [--work DIR2]   # photos + NAME.mask.png (255 = texture)
+  tests/bench/tmask_composites.py --real DIR [--masks MASKDIR] [--work DIR2]
+      # the photos of DIR against MASKDIR/NAME.mask.png (255 = texture; MASKDIR defaults to DIR)
 
 Writes into WORK: cases/ (composites and NAME.truth.png), dump/NAME/ (the analyzer's maps),
 results.csv and worst.png: the 10 worst cases as composite | truth (white = texture, grey =
@@ -364,15 +365,16 @@ def make_cases(n, seed, work):
         cases.append(c)
     return cases
 
-def real_cases(folder):
+def real_cases(folder, masks):
     cases = []
     for p in sorted(Path(folder).iterdir()):
         if p.suffix.lower() not in (".png", ".jpg", ".jpeg") or p.name.endswith(".mask.png"):
             continue
-        ref = p.with_name(p.stem + ".mask.png")
+        ref = Path(masks) / (p.stem + ".mask.png")
         mask = cv2.imread(str(ref), cv2.IMREAD_GRAYSCALE) if ref.is_file() else None
         if mask is None:
-            print(f"note: {p.name} has no {p.stem}.mask.png; skipped", file=sys.stderr)
+            if Path(masks) == Path(folder):
+                print(f"note: {p.name} has no {p.stem}.mask.png; skipped", file=sys.stderr)
             continue
         cases.append(dict(name=p.stem, texture="real", host="real", detail="", shape="", grey="",
                           size=f"{mask.shape[1]}x{mask.shape[0]}", object="", truth=mask > 127, obj=None,
@@ -484,7 +486,8 @@ def main():
     ap.add_argument("--seed", type=int, default=1, help="generator seed (default 1)")
     ap.add_argument("--jobs", type=int, default=1, help="analyses run in parallel (default 1)")
     ap.add_argument("--work", type=Path, default=Path("/tmp/tmaskcomp"), help="output folder")
-    ap.add_argument("--real", type=Path, help="score the photos and NAME.mask.png of this folder instead")
+    ap.add_argument("--real", type=Path, help="score the photos of this folder against NAME.mask.png instead")
+    ap.add_argument("--masks", type=Path, help="folder of the NAME.mask.png references (default: --real's)")
     ap.add_argument("--retarget", type=Path, default=ROOT / "build/core/cli/retarget",
                     help="the retarget executable (default: the build's)")
     args = ap.parse_args()
@@ -494,8 +497,9 @@ def main():
     t0 = time.monotonic()
     if not error:
         args.work.mkdir(parents=True, exist_ok=True)
-        cases = real_cases(args.real) if args.real else make_cases(args.cases, args.seed, args.work)
-        error = None if cases else f"no photo with a NAME.mask.png in {args.real}"
+        masks = args.masks or args.real
+        cases = real_cases(args.real, masks) if args.real else make_cases(args.cases, args.seed, args.work)
+        error = None if cases else f"no photo of {args.real} has a NAME.mask.png in {masks}"
     if error:
         print(f"tmask_composites: {error}", file=sys.stderr)
         return 2
