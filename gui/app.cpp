@@ -236,7 +236,13 @@ int App::run() {
     return 1;
   }
   last_stats_print_ = opened_at_ = std::chrono::steady_clock::now();
-  while (!quit_ && !glfwWindowShouldClose(window_)) {
+  while (!quit_) {
+    // The window's close button asks like Ctrl+Q does.
+    if (glfwWindowShouldClose(window_)) {
+      glfwSetWindowShouldClose(window_, GLFW_FALSE);
+      request_quit();
+      if (quit_) break;
+    }
     // Sleep when nothing moves: the engine, the tasks and input all wake us up.
     if (wants_continuous_frames())
       glfwPollEvents();
@@ -264,6 +270,15 @@ void App::pace_frames() {
     glfwWaitEventsTimeout(std::chrono::duration<double>(kMinInterval - since).count());
   }
   input_seen_ = false;
+}
+
+void App::request_quit() {
+  const bool scripted = args_.screenshot || args_.quit_after_export;
+  if (doc_ && doc_->modified() && !scripted)
+    messages_.ask("Quit and lose the strokes and settings since the last save? (Ctrl+S saves the session.)",
+                  Action::quit_discarding_changes, "Quit");
+  else
+    quit_ = true;
 }
 
 bool App::wants_continuous_frames() const {
@@ -573,7 +588,8 @@ void App::execute(Action a) {
     case Action::tool_tmask_remove: editor_.brush.tool = StrokeTool::tmask_remove; break;
     case Action::tool_protect: editor_.brush.tool = StrokeTool::protect; break;
     case Action::tool_discard: editor_.brush.tool = StrokeTool::discard; break;
-    case Action::quit: quit_ = true; break;
+    case Action::quit: request_quit(); break;
+    case Action::quit_discarding_changes: quit_ = true; break;
   }
 }
 

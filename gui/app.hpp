@@ -75,6 +75,8 @@ class App {
   void handle_shortcuts();
   void execute(Command& c);
   void execute(Action a);
+  // Quits, or asks first when the document has changes a quit would lose.
+  void request_quit();
 
   // Files
   void open_path(const std::filesystem::path& path);

@@ -34,7 +34,8 @@ enum class Action {
   tool_tmask_remove,
   tool_protect,
   tool_discard,
-  quit,
+  quit,                     // asks first when there are unsaved strokes or settings
+  quit_discarding_changes,  // the user said so
 };
 
 struct OpenPath {  // a photo, or a session when it ends in .json

@@ -1,7 +1,8 @@
 #!/bin/bash
 # End-to-end test of retarget-studio: starts the real program under Xvfb on a copy of a sample
 # photo, paints one T-mask stroke with real pointer events, runs (R), saves the session (Ctrl+S),
-# exports (Ctrl+E, Enter), captures the screen, quits (Ctrl+Q), and checks what it saved and drew.
+# exports (Ctrl+E, Enter), captures the screen, paints a second stroke and checks that Ctrl+Q asks
+# before losing it, saves, quits (Ctrl+Q), and checks what it saved and drew.
 #
 #   e2e_studio.sh STUDIO SAMPLE      (ctest runs it; exit 77 = skipped: tools missing)
 #
@@ -95,6 +96,26 @@ wait_file "$work/photo-retargeted.jpg" 30
 echo "e2e: session saved and photo exported after $(elapsed) s"
 
 import -window root "$work/screen.png"
+
+# A second stroke, unsaved: Ctrl+Q must ask instead of quitting; Escape keeps the editor open;
+# once saved, Ctrl+Q quits.
+xdotool mousemove --window "$wid" $((cx - 60)) $((cy + 40))
+sleep 0.3
+xdotool mousedown 1
+for dx in $(seq -50 10 60); do
+  xdotool mousemove --window "$wid" $((cx + dx)) $((cy + 40))
+  sleep 0.03
+done
+xdotool mouseup 1
+sleep 0.5
+xdotool key ctrl+q
+sleep 2
+kill -0 $pid 2>/dev/null || fail "Ctrl+Q quit without asking although a stroke was unsaved"
+xdotool key Escape
+sleep 0.5
+kill -0 $pid 2>/dev/null || fail "the program quit although the question was cancelled"
+xdotool key ctrl+s
+sleep 1
 xdotool key ctrl+q
 for _ in $(seq 1 50); do kill -0 $pid 2>/dev/null || break; sleep 0.2; done
 kill -0 $pid 2>/dev/null && fail "the program did not quit on Ctrl+Q"
@@ -104,7 +125,7 @@ trap - EXIT
 # ---- checks -----------------------------------------------------------------------------------
 session="$work/photo.jpg.retarget.json"
 strokes=$(grep -c '"tool"' "$session" || true)
-[[ "$strokes" == 1 ]] || fail "the session holds $strokes strokes, expected 1: $(cat "$session")"
+[[ "$strokes" == 2 ]] || fail "the session holds $strokes strokes, expected 2: $(cat "$session")"
 grep -q '"tmask_add"' "$session" || fail "the stroke is not a T-mask brush stroke"
 points=$(tr -d ' \n' <"$session" | grep -o '"points":\[\[[^]]*\]\(,\[[^]]*\]\)*\]' | grep -o '\],\[' | wc -l)
 (( points >= 3 )) || fail "the stroke has only $((points + 1)) points"
