@@ -103,8 +103,10 @@ int covered(std::vector<std::pair<int, int>> spans) {
 }
 
 // Whether rigid pieces fit a target: the columns (rows) they occupy must not exceed the target
-// width (height); for a crop, their whole extent must.
-bool pieces_fit(const std::vector<Piece>& pieces, Method m, int w, int h, int tw, int th) {
+// width (height); for a crop, their whole extent must. With `rest` > 0, the other columns (rows)
+// must keep at least that share of their length too, when they shrink: kept columns beside
+// columns squeezed to a tenth show as a kink wherever a shore or a body runs across both.
+bool pieces_fit(const std::vector<Piece>& pieces, Method m, int w, int h, int tw, int th, double rest = 0.0) {
   if (pieces.empty()) return true;
   std::vector<std::pair<int, int>> cols, rows;
   int x0 = w, x1 = 0, y0 = h, y1 = 0;
@@ -114,8 +116,9 @@ bool pieces_fit(const std::vector<Piece>& pieces, Method m, int w, int h, int tw
     x0 = std::min(x0, p.x0), x1 = std::max(x1, p.x1), y0 = std::min(y0, p.y0), y1 = std::max(y1, p.y1);
   }
   if (m == Method::crop) return x1 - x0 <= tw && y1 - y0 <= th;
-  const auto fits = [](int used, int length, int target) {
-    return target >= length || (used <= target && used < length);
+  const auto fits = [rest](int used, int length, int target) {
+    return target >= length ||
+           (used <= target && used < length && target - used >= rest * static_cast<double>(length - used));
   };
   return fits(covered(cols), w, tw) && fits(covered(rows), h, th);
 }
@@ -132,6 +135,10 @@ std::vector<Piece> pieces_of(const cv::Mat& mask) {
   }
   return pieces;
 }
+
+// Objects are kept rigid only while the rest of the photo keeps at least this share of its width
+// (height) when it shrinks; protected pixels need only fit.
+constexpr double kObjectsLeaveRest = 0.3;
 
 // What the plan keeps rigid: every protected pixel (significance exactly 1), which must fit, and
 // as many of the objects as fit with them, the most salient first. `whole` receives the
@@ -171,7 +178,7 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
     std::vector<Piece> with = pieces;
     for (Piece p : pieces_of(object))
       with.push_back({p.x0 + box.x, p.x1 + box.x, p.y0 + box.y, p.y1 + box.y});
-    if (!pieces_fit(with, m, w, h, tw, th)) continue;
+    if (!pieces_fit(with, m, w, h, tw, th, kObjectsLeaveRest)) continue;
     pieces = std::move(with);
     r(box).setTo(255, object);
   }

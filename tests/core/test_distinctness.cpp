@@ -184,3 +184,39 @@ TEST(Distinctness, ThePipelineKeepsADistinctObjectWhole) {
       }
   EXPECT_EQ(wrong, 0) << "object pixels not translated by (" << dx << ", " << dy << ")";
 }
+
+// Objects stay rigid only while the rest of the photo keeps a fair share of its width: two discs
+// on grass both fit 150 of 240 columns and are both kept; in 120 columns the rest would be
+// squeezed to a sixth beside them, so only one is kept rigid.
+TEST(Distinctness, ObjectsLeaveTheRestOfThePhotoAShare) {
+  const int w = 240;
+  Image pixels = grass(w);
+  const int h = pixels.height();
+  const Image left = draw_striped_disc(pixels, 50.0f, 0.5f * h, 0.08f * h);
+  Image right(w, h, 1, SampleType::u8);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      if (std::hypot(x - 185.0f, y - 0.4f * h) > 0.08f * h) continue;
+      const bool green = static_cast<int>(std::floor((x - y) / 4.0)) % 2 == 0;
+      std::uint8_t* p = pixels.row<std::uint8_t>(y) + 3 * x;
+      p[0] = green ? 40 : 235, p[1] = green ? 200 : 215, p[2] = green ? 60 : 20;
+      right.row<std::uint8_t>(y)[x] = 255;
+    }
+  retarget::Photo photo;
+  photo.pixels = pixels;
+  retarget::Pipeline p(photo);
+  p.set_method(retarget::ResizeMethod::multiop);
+  p.set_target(150, h);
+  p.run({});
+  ASSERT_TRUE(p.results().objects && p.results().rigid);
+  ASSERT_GE(covered(*p.results().objects, left), 0.95);
+  ASSERT_GE(covered(*p.results().objects, right), 0.95);
+  EXPECT_GE(covered(*p.results().rigid, left), 0.95);
+  EXPECT_GE(covered(*p.results().rigid, right), 0.95);
+  p.set_target(120, h);
+  p.run({});
+  const Image& rigid = *p.results().rigid;
+  EXPECT_EQ(static_cast<int>(covered(rigid, left) >= 0.95) + static_cast<int>(covered(rigid, right) >= 0.95),
+            1)
+      << "left " << covered(rigid, left) << ", right " << covered(rigid, right);
+}
