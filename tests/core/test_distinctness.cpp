@@ -17,6 +17,8 @@
 #include "retarget/op_plan.hpp"
 #include "retarget/pipeline.hpp"
 #include "retarget/visualize.hpp"
+#include "support/images.hpp"
+#include "support/samples.hpp"
 
 using retarget::Error;
 using retarget::ErrorKind;
@@ -26,18 +28,8 @@ using retarget::SampleType;
 
 namespace {
 
-Image grass(int width) {
-  const retarget::Photo p = retarget::load_photo(std::string(RETARGET_SAMPLES_DIR) + "/grass.png");
-  const int height =
-      static_cast<int>(std::lround(static_cast<double>(p.pixels.height()) * width / p.pixels.width()));
-  const Image grey =
-      retarget::convert(retarget::resize_image(p.pixels, width, height, Resample::linear), SampleType::u8);
-  Image rgb(width, height, 3, SampleType::u8);  // the sample is grey; the objects are coloured
-  for (int y = 0; y < height; ++y)
-    for (int x = 0; x < width; ++x)
-      for (int c = 0; c < 3; ++c)
-        rgb.row<std::uint8_t>(y)[3 * x + c] = grey.row<std::uint8_t>(y)[x * grey.channels()];
-  return rgb;
+Image grass(int width) {  // the sample is grey; the objects are coloured
+  return retarget::test::grey_sample_as_rgb("grass.png", width);
 }
 
 // A disc of diagonal red and blue stripes (an object with inner contrast) drawn into an RGB u8
@@ -73,11 +65,7 @@ double mean_in(const Image& map, const Image& mask) {
 }
 
 double covered(const Image& objects, const Image& mask) {
-  int in = 0, n = 0;
-  for (int y = 0; y < mask.height(); ++y)
-    for (int x = 0; x < mask.width(); ++x)
-      if (mask.row<std::uint8_t>(y)[x]) in += objects.row<std::uint8_t>(y)[x] != 0, ++n;
-  return n ? static_cast<double>(in) / n : 0.0;
+  return retarget::test::coverage(objects, mask);
 }
 
 }  // namespace

@@ -15,6 +15,8 @@
 #include "retarget/pipeline.hpp"
 #include "retarget/thin_structures.hpp"
 #include "retarget/visualize.hpp"
+#include "support/images.hpp"
+#include "support/samples.hpp"
 
 using retarget::Image;
 using retarget::Resample;
@@ -23,17 +25,7 @@ using retarget::SampleType;
 namespace {
 
 Image grass_rgb(int width) {
-  const retarget::Photo p = retarget::load_photo(std::string(RETARGET_SAMPLES_DIR) + "/grass.png");
-  const int height =
-      static_cast<int>(std::lround(static_cast<double>(p.pixels.height()) * width / p.pixels.width()));
-  const Image grey =
-      retarget::convert(retarget::resize_image(p.pixels, width, height, Resample::linear), SampleType::u8);
-  Image rgb(width, height, 3, SampleType::u8);
-  for (int y = 0; y < height; ++y)
-    for (int x = 0; x < width; ++x)
-      for (int c = 0; c < 3; ++c)
-        rgb.row<std::uint8_t>(y)[3 * x + c] = grey.row<std::uint8_t>(y)[x * grey.channels()];
-  return rgb;
+  return retarget::test::grey_sample_as_rgb("grass.png", width);
 }
 
 // A line `width` pixels wide from (x0, y0) to (x1, y1), in bands of two colours along it (a
@@ -55,11 +47,7 @@ Image draw_post(Image& photo, float x0, float y0, float x1, float y1, float widt
 }
 
 double covered(const Image& found, const Image& mask) {
-  int in = 0, n = 0;
-  for (int y = 0; y < mask.height(); ++y)
-    for (int x = 0; x < mask.width(); ++x)
-      if (mask.row<std::uint8_t>(y)[x]) in += found.row<std::uint8_t>(y)[x] != 0, ++n;
-  return n ? static_cast<double>(in) / n : 0.0;
+  return retarget::test::coverage(found, mask);
 }
 
 int count_set(const Image& mask) {

@@ -1,4 +1,5 @@
-// Synthetic test images (constant, noise, smooth) and the copying of rectangles between images.
+// Synthetic test images (constant, noise, smooth), the copying of rectangles between images, and
+// how much of one mask another covers.
 #pragma once
 
 #include <algorithm>
@@ -64,6 +65,15 @@ inline void paste(Image& dst, const Image& src, int x0, int y0) {
   const std::size_t pixel = src.stride() / static_cast<std::size_t>(src.width());
   for (int y = 0; y < src.height(); ++y)
     std::memcpy(dst.row<std::byte>(y0 + y) + x0 * pixel, src.row<std::byte>(y), src.width() * pixel);
+}
+
+// The share of the set pixels of u8 `mask` that are also set in u8 `found` (0 for an empty mask).
+inline double coverage(const Image& found, const Image& mask) {
+  int in = 0, n = 0;
+  for (int y = 0; y < mask.height(); ++y)
+    for (int x = 0; x < mask.width(); ++x)
+      if (mask.row<std::uint8_t>(y)[x]) in += found.row<std::uint8_t>(y)[x] != 0, ++n;
+  return n ? static_cast<double>(in) / n : 0.0;
 }
 
 }  // namespace retarget::test
