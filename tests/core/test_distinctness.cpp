@@ -18,6 +18,7 @@
 #include "retarget/pipeline.hpp"
 #include "retarget/visualize.hpp"
 #include "support/images.hpp"
+#include "support/moved_whole.hpp"
 #include "support/samples.hpp"
 
 using retarget::Error;
@@ -150,27 +151,7 @@ TEST(Distinctness, ThePipelineKeepsADistinctObjectWhole) {
   ASSERT_TRUE(r.objects && r.rigid && r.result && r.plan);
   EXPECT_GE(covered(*r.objects, disc), 0.95);
   EXPECT_GE(covered(*r.rigid, disc), 0.95) << "the plan did not move the object as one piece";
-  const Image moved = retarget::apply_plan(*r.plan, disc, Resample::nearest);
-  int n = 0, sx = 0, sy = 0, mx = 0, my = 0;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      if (disc.row<std::uint8_t>(y)[x]) sx += x, sy += y, ++n;
-  int m = 0;
-  for (int y = 0; y < moved.height(); ++y)
-    for (int x = 0; x < moved.width(); ++x)
-      if (moved.row<std::uint8_t>(y)[x]) mx += x, my += y, ++m;
-  ASSERT_EQ(m, n) << "the object was cut, carved or squeezed";
-  const int dx = (mx - sx) / n, dy = (my - sy) / n;
-  int wrong = 0;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      if (disc.row<std::uint8_t>(y)[x]) {
-        const int ox = x + dx, oy = y + dy;
-        wrong += ox < 0 || oy < 0 || ox >= r.result->width() || oy >= r.result->height() ||
-                 std::memcmp(pixels.row<std::uint8_t>(y) + 3 * x, r.result->row<std::uint8_t>(oy) + 3 * ox,
-                             3) != 0;
-      }
-  EXPECT_EQ(wrong, 0) << "object pixels not translated by (" << dx << ", " << dy << ")";
+  EXPECT_EQ(retarget::test::moved_whole(pixels, disc, *r.plan, *r.result), "");
 }
 
 // Objects stay rigid only while the rest of the photo keeps a fair share of its width: two discs

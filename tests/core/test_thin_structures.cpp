@@ -16,6 +16,7 @@
 #include "retarget/thin_structures.hpp"
 #include "retarget/visualize.hpp"
 #include "support/images.hpp"
+#include "support/moved_whole.hpp"
 #include "support/samples.hpp"
 
 using retarget::Image;
@@ -155,25 +156,5 @@ TEST(ThinStructures, ThePipelineKeepsAPostWhole) {
   ASSERT_TRUE(r.objects && r.rigid && r.result && r.plan);
   EXPECT_GE(covered(*r.objects, post), 0.95);
   ASSERT_GE(covered(*r.rigid, post), 0.95) << "the plan did not move the post as one piece";
-  const Image moved = retarget::apply_plan(*r.plan, post, Resample::nearest);
-  long sx = 0, sy = 0, mx = 0, my = 0;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      if (post.row<std::uint8_t>(y)[x]) sx += x, sy += y;
-  for (int y = 0; y < moved.height(); ++y)
-    for (int x = 0; x < moved.width(); ++x)
-      if (moved.row<std::uint8_t>(y)[x]) mx += x, my += y;
-  const int n = count_set(post);
-  ASSERT_EQ(count_set(moved), n) << "the post was cut, carved or squeezed";
-  const int dx = static_cast<int>((mx - sx) / n), dy = static_cast<int>((my - sy) / n);
-  int wrong = 0;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      if (post.row<std::uint8_t>(y)[x]) {
-        const int ox = x + dx, oy = y + dy;
-        wrong += ox < 0 || oy < 0 || ox >= r.result->width() || oy >= r.result->height() ||
-                 std::memcmp(pixels.row<std::uint8_t>(y) + 3 * x, r.result->row<std::uint8_t>(oy) + 3 * ox,
-                             3) != 0;
-      }
-  EXPECT_EQ(wrong, 0) << "post pixels not translated by (" << dx << ", " << dy << ")";
+  EXPECT_EQ(retarget::test::moved_whole(pixels, post, *r.plan, *r.result), "");
 }
