@@ -649,7 +649,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       }
       // Under the whole-image rule every pixel was synthesized, so there is no seam between
       // synthesized and kept pixels for the merge (paper 3.6) to hide.
-      if (results_.synthesis && results_.synthesis->whole_image) {
+      if (results_.synthesis->whole_image) {
         results_.result = share(to_photo_layout(*results_.before_merge, *results_.initial));
         break;
       }

@@ -55,8 +55,8 @@ cv::Mat side_contrast(const cv::Mat& lab, int max_offset) {
   return out;
 }
 
-float percentile(const cv::Mat& m, double q) {
-  std::vector<float> v(m.begin<float>(), m.end<float>());
+// The q-quantile of non-empty values (reordered).
+float percentile(std::vector<float> v, double q) {
   auto at = v.begin() + static_cast<std::ptrdiff_t>(q * static_cast<double>(v.size() - 1));
   std::nth_element(v.begin(), at, v.end());
   return *at;
@@ -87,12 +87,16 @@ cv::Mat vertical_runs(const cv::Mat& differs, int window, const ThinStructureOpt
   return runs;
 }
 
-// The structures within max_angle of vertical in a CIELAB image, as a u8 0/255 mask, and the
-// pixels that differ from their sides (u8 0/255) in `differs_out`.
-cv::Mat near_vertical(const cv::Mat& lab, const ThinStructureOptions& o, int* count, cv::Mat& differs_out) {
+// The structures within max_angle of vertical in a CIELAB image, as a u8 0/255 mask; the image's
+// side contrast in `upright` and the pixels that differ from their sides (u8 0/255) in
+// `differs_out`.
+cv::Mat near_vertical(const cv::Mat& lab, const ThinStructureOptions& o, cv::Mat& upright,
+                      cv::Mat& differs_out) {
   const int w = lab.cols, h = lab.rows;
-  const cv::Mat upright = side_contrast(lab, o.max_offset);
-  const float threshold = std::max(o.min_contrast, o.contrast_ratio * percentile(upright, 0.95));
+  upright = side_contrast(lab, o.max_offset);
+  const float threshold = std::max(
+      o.min_contrast,
+      o.contrast_ratio * percentile(std::vector<float>(upright.begin<float>(), upright.end<float>()), 0.95));
   differs_out = upright >= threshold;
   const int window = std::max(5, static_cast<int>(std::lround(o.window * h)));
   cv::Mat found = cv::Mat::zeros(h, w, CV_8U);
@@ -118,9 +122,8 @@ cv::Mat near_vertical(const cv::Mat& lab, const ThinStructureOptions& o, int* co
   }
   cv::morphologyEx(found, found, cv::MORPH_CLOSE, cv::Mat::ones(3, 3, CV_8U));
   cv::Mat labels;
-  *count = cv::connectedComponents(found, labels, 8, CV_32S) - 1;
   // Many structures in one direction are a texture of lines.
-  if (*count > o.max_count) found.setTo(0);
+  if (cv::connectedComponents(found, labels, 8, CV_32S) - 1 > o.max_count) found.setTo(0);
   return found;
 }
 
@@ -135,31 +138,25 @@ Image thin_structures(const Image& photo, const Image& tmask, const ThinStructur
   const Image lab_image = detail::to_lab(photo);  // as_mat only views: the image must outlive it
   const cv::Mat lab = detail::as_mat(lab_image);
   const int w = lab.cols, h = lab.rows;
-  int vertical_count = 0, horizontal_count = 0;
-  cv::Mat differs_v, differs_h;
-  const cv::Mat vertical = near_vertical(lab, o, &vertical_count, differs_v);
-  cv::Mat lab_t = lab.t();
-  const cv::Mat horizontal = near_vertical(lab_t, o, &horizontal_count, differs_h).t();
+  cv::Mat side_v, side_h, differs_v, differs_h;
+  const cv::Mat vertical = near_vertical(lab, o, side_v, differs_v);
+  const cv::Mat horizontal = near_vertical(lab.t(), o, side_h, differs_h).t();
   const cv::Mat lines = vertical | horizontal;
 
   // Each structure with what belongs to it: the differing pixels connected to it within the
   // attach distance of it (of it alone: texture between two structures must not join them).
   const int reach = std::max(1, static_cast<int>(std::lround(o.attach * std::min(w, h))));
   const cv::Mat differs = differs_v | differs_h.t() | lines;
-  const cv::Mat side = cv::max(side_contrast(lab, o.max_offset), side_contrast(lab_t, o.max_offset).t());
+  const cv::Mat side = cv::max(side_v, side_h.t());
   // Inside a texture, a structure stands out from the texture's own lines, not just the photo's.
   const cv::Mat t = tmask.empty() ? cv::Mat() : detail::as_mat(tmask) != 0;
   float texture_busiest = 0.0f;
   if (!t.empty() && cv::countNonZero(t) > 0) {
-    cv::Mat in_texture;
-    side.copyTo(in_texture, t);
     std::vector<float> v;
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x)
-        if (t.at<std::uint8_t>(y, x)) v.push_back(in_texture.at<float>(y, x));
-    const auto at = v.begin() + static_cast<std::ptrdiff_t>(0.95 * static_cast<double>(v.size() - 1));
-    std::nth_element(v.begin(), at, v.end());
-    texture_busiest = *at;
+        if (t.at<std::uint8_t>(y, x)) v.push_back(side.at<float>(y, x));
+    texture_busiest = percentile(std::move(v), 0.95);
   }
   cv::Mat line_labels, stats, centroids;
   const int n = cv::connectedComponentsWithStats(lines, line_labels, stats, centroids, 8, CV_32S);
@@ -175,8 +172,8 @@ Image thin_structures(const Image& photo, const Image& tmask, const ThinStructur
     cv::dilate(line, near, cv::Mat::ones(2 * reach + 1, 2 * reach + 1, CV_8U));  // separable: fast
     near &= differs(around);
     near &= labels_all(around) == 0;  // an earlier structure keeps what it took
-    cv::connectedComponents(near, near_labels, 8, CV_32S);
-    std::vector<bool> touches(static_cast<std::size_t>(near.rows) * near.cols + 1, false);
+    const int parts = cv::connectedComponents(near, near_labels, 8, CV_32S);
+    std::vector<bool> touches(static_cast<std::size_t>(parts), false);
     for (int y = 0; y < near.rows; ++y)
       for (int x = 0; x < near.cols; ++x)
         if (line.at<std::uint8_t>(y, x)) touches[near_labels.at<int>(y, x)] = true;

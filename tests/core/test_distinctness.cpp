@@ -141,17 +141,11 @@ TEST(Distinctness, ThePipelineKeepsADistinctObjectWhole) {
   Image pixels = grass(w);
   const int h = pixels.height();
   const Image disc = draw_striped_disc(pixels, 20.0f, 0.5f * h, 0.08f * h);
-  retarget::Photo photo;
-  photo.pixels = pixels;
-  retarget::Pipeline p(photo);
-  p.set_method(retarget::ResizeMethod::synthesis);
-  p.set_target(w / 2, h);
-  p.run({});
-  const auto& r = p.results();
-  ASSERT_TRUE(r.objects && r.rigid && r.result && r.plan);
-  EXPECT_GE(covered(*r.objects, disc), 0.95);
-  EXPECT_GE(covered(*r.rigid, disc), 0.95) << "the plan did not move the object as one piece";
-  EXPECT_EQ(retarget::test::moved_whole(pixels, disc, *r.plan, *r.result), "");
+  const auto k = retarget::test::through_pipeline(pixels, disc, retarget::ResizeMethod::synthesis, w / 2, h);
+  ASSERT_TRUE(k.complete);
+  EXPECT_GE(k.as_object, 0.95);
+  EXPECT_GE(k.as_rigid, 0.95) << "the plan did not move the object as one piece";
+  EXPECT_EQ(k.moved, "");
 }
 
 // Objects stay rigid only while the rest of the photo keeps a fair share of its width: two discs

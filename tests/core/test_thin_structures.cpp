@@ -146,15 +146,9 @@ TEST(ThinStructures, ThePipelineKeepsAPostWhole) {
   Image pixels = grass_rgb(w);
   const int h = pixels.height();
   const Image post = draw_post(pixels, 30.0f, 0.3f * h, 30.0f, 0.75f * h, 3.0f);
-  retarget::Photo photo;
-  photo.pixels = pixels;
-  retarget::Pipeline p(photo);
-  p.set_method(retarget::ResizeMethod::synthesis);
-  p.set_target(w / 2, h);
-  p.run({});
-  const auto& r = p.results();
-  ASSERT_TRUE(r.objects && r.rigid && r.result && r.plan);
-  EXPECT_GE(covered(*r.objects, post), 0.95);
-  ASSERT_GE(covered(*r.rigid, post), 0.95) << "the plan did not move the post as one piece";
-  EXPECT_EQ(retarget::test::moved_whole(pixels, post, *r.plan, *r.result), "");
+  const auto k = retarget::test::through_pipeline(pixels, post, retarget::ResizeMethod::synthesis, w / 2, h);
+  ASSERT_TRUE(k.complete);
+  EXPECT_GE(k.as_object, 0.95);
+  ASSERT_GE(k.as_rigid, 0.95) << "the plan did not move the post as one piece";
+  EXPECT_EQ(k.moved, "");
 }

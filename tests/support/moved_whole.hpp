@@ -1,5 +1,6 @@
 // Whether a plan moved a region of an RGB u8 photo into its result as one piece, pixel for pixel:
-// translated, not cut, carved, squeezed or re-synthesized.
+// translated, not cut, carved, squeezed or re-synthesized; and a pipeline run that says how it
+// treated such a region.
 #pragma once
 
 #include <cstdint>
@@ -7,6 +8,8 @@
 #include <string>
 
 #include "retarget/op_plan.hpp"
+#include "retarget/pipeline.hpp"
+#include "support/images.hpp"
 
 namespace retarget::test {
 
@@ -39,6 +42,32 @@ inline std::string moved_whole(const Image& photo, const Image& mask, const OpPl
     return std::to_string(wrong) + " pixels not translated by (" + std::to_string(dx) + ", " +
            std::to_string(dy) + ")";
   return {};
+}
+
+// How a pipeline run of `method` to tw x th treated a region (`mask`) of an RGB u8 photo.
+struct RegionThroughPipeline {
+  bool complete = false;         // the run gave objects, rigid pieces, a plan and a result
+  double as_object = 0.0;        // share of the region among the detected objects
+  double as_rigid = 0.0;         // share kept rigid by the plan
+  std::string moved = "no run";  // moved_whole's verdict: empty when moved pixel for pixel
+};
+
+inline RegionThroughPipeline through_pipeline(const Image& pixels, const Image& mask, ResizeMethod method,
+                                              int tw, int th) {
+  Photo photo;
+  photo.pixels = pixels;
+  Pipeline p(photo);
+  p.set_method(method);
+  p.set_target(tw, th);
+  p.run({});
+  const PipelineResults& r = p.results();
+  RegionThroughPipeline out;
+  out.complete = r.objects && r.rigid && r.result && r.plan;
+  if (!out.complete) return out;
+  out.as_object = coverage(*r.objects, mask);
+  out.as_rigid = coverage(*r.rigid, mask);
+  out.moved = moved_whole(pixels, mask, *r.plan, *r.result);
+  return out;
 }
 
 }  // namespace retarget::test
