@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "io_fixtures.hpp"
 #include "retarget/exif.hpp"
 
 using Bytes = std::vector<std::uint8_t>;
@@ -31,17 +32,7 @@ class BlockBuilder {
 
   BlockBuilder& entry(ExifIfd ifd, ExifTag tag, ExifFormat format, unsigned long n,
                       const std::function<void(unsigned char*, ExifByteOrder)>& fill) {
-    ExifMem* mem = exif_mem_new_default();
-    ExifEntry* e = exif_entry_new_mem(mem);
-    e->size = exif_format_get_size(format) * static_cast<unsigned>(n);
-    e->data = static_cast<unsigned char*>(exif_mem_alloc(mem, e->size));
-    e->tag = tag;
-    e->format = format;
-    e->components = n;
-    fill(e->data, exif_data_get_byte_order(d_));
-    exif_content_add_entry(d_->ifd[ifd], e);
-    exif_entry_unref(e);
-    exif_mem_unref(mem);
+    put(d_, ifd, tag, format, n, fill);
     return *this;
   }
   BlockBuilder& ascii(ExifIfd ifd, ExifTag tag, const std::string& s) {
