@@ -432,6 +432,15 @@ struct Full {
   Image whole;  // what the crop must not cut: the rigid and the whole regions, or empty
 };
 
+// The significance the seam finder sees: the rigid regions above everything else, so that when a
+// whole region (protected, 1) spans the photo, seams cross it rather than a rigid piece.
+Image seam_significance(const Full& cur) {
+  if (cur.keep.empty()) return cur.sig;
+  Image s = cur.sig;
+  detail::as_mat(s).setTo(kRigidSignificance, detail::as_mat(cur.keep) != 0);
+  return s;
+}
+
 // Appends the ops of one axis (given as the width of the oriented `cur`) and updates `cur`.
 void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOptions& opt,
                 std::vector<Op>& ops, const JobControl& job, double from, double to) {
@@ -453,7 +462,8 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOpti
   }
   if (seams == 0) return;
   if (change < 0) {
-    SeamOp op{axis, false, find_seams(cur.image, cur.sig, seams, opt.seams, sub_job(job, from, to))};
+    SeamOp op{axis, false,
+              find_seams(cur.image, seam_significance(cur), seams, opt.seams, sub_job(job, from, to))};
     cur.image = remove_seams(cur.image, op.seams);
     cur.sig = remove_seams(cur.sig, op.seams);
     if (!cur.keep.empty()) cur.keep = remove_seams(cur.keep, op.seams);
@@ -468,7 +478,8 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOpti
                  f1 = from + (to - from) * (seams - left + n) / seams;
     SeamOp op{
         axis, true,
-        seams_in_source(find_seams(cur.image, cur.sig, n, opt.seams, sub_job(job, f0, f1)), cur.sig.width())};
+        seams_in_source(find_seams(cur.image, seam_significance(cur), n, opt.seams, sub_job(job, f0, f1)),
+                        cur.sig.width())};
     cur.image = insert_seams(cur.image, op.seams, Resample::linear);
     cur.sig = insert_seams(cur.sig, op.seams, Resample::linear);
     if (!cur.keep.empty()) cur.keep = insert_seams(cur.keep, op.seams, Resample::nearest);

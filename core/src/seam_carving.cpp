@@ -15,7 +15,9 @@
 // forward-energy edges of intensities in [0,1]). A path's cost is then (protected - discarded) * C
 // plus its ordinary energy, at most H * C in magnitude: 2^31 for 16384 rows at the default weight,
 // where a double still resolves 5e-7, so the ordinary energy keeps deciding between paths that
-// cross the same number of reserved pixels. (A float M would round it away entirely.)
+// cross the same number of reserved pixels. (A float M would round it away entirely.) Rigid
+// pixels cost C2, a power of two above any path of protected and ordinary pixels (H * (C + 2 +
+// weight)); only paths that cannot avoid them reach magnitudes where the ordinary energy blurs.
 #include "retarget/seam_carving.hpp"
 
 #include <algorithm>
@@ -153,6 +155,8 @@ class Carver {
     // C exceeds every ordinary path cost: per row at most weight*1 + 2 (see the file comment).
     const double bound = static_cast<double>(h_) * (static_cast<double>(weight) + 2.0) + 1.0;
     const float big = static_cast<float>(std::exp2(std::ceil(std::log2(bound))));
+    const float rigid =
+        static_cast<float>(std::exp2(std::ceil(std::log2(static_cast<double>(h_) * big + bound))));
     for (int y = 0; y < h_; ++y) {
       Cell* row = cells(y);
       switch (image.type()) {
@@ -162,7 +166,10 @@ class Carver {
       }
       const float* s = significance.row<float>(y);
       for (int x = 0; x < w_; ++x) {
-        row[x].cost = s[x] >= 1.0f ? big : s[x] <= 0.0f ? -big : weight * s[x];
+        row[x].cost = s[x] >= kRigidSignificance ? rigid
+                      : s[x] >= 1.0f             ? big
+                      : s[x] <= 0.0f             ? -big
+                                                 : weight * s[x];
         row[x].m = kInf;
       }
     }

@@ -227,6 +227,26 @@ TEST(KeptRegions, WholeRegionsAreNotCroppedOff) {
   }
 }
 
+// A kept piece beside a whole region that spans the photo (a sign on a butterfly's wing: no seam
+// can avoid the wing) still comes out pixel for pixel: seams cross the whole region, which may be
+// carved, rather than the smaller kept piece.
+TEST(KeptRegions, SeamsCrossAWholeRegionRatherThanAKeptPiece) {
+  const Image photo = sample_at_width("coffee.jpg", 160).pixels;
+  const int w = photo.width(), h = photo.height();
+  Image significance(w, h, 1, SampleType::f32);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) significance.row<float>(y)[x] = 0.3f;
+  Image whole(w, h, 1, SampleType::u8);
+  for (int y = h / 3; y < 2 * h / 3; ++y)
+    for (int x = 0; x < w; ++x) whole.row<std::uint8_t>(y)[x] = 255;
+  const Image keep = disc_mask(w, h, 0.8f * w, 0.5f * h, 0.1f * h);
+  const Image guide = retarget::convert(photo, SampleType::f32);
+  for (Method m : {Method::seam, Method::multiop}) {
+    const OpPlan plan = retarget::plan_retarget(guide, significance, keep, whole, w / 2, h, m);
+    expect_plan_keeps(photo, keep, plan, std::string(retarget::to_string(m)) + " beside a whole band");
+  }
+}
+
 TEST(KeptRegions, RefusesKeptRegionsThatCannotFit) {
   const Image photo = noise_rgb8(60, 40, 5);
   Image significance(60, 40, 1, SampleType::f32);

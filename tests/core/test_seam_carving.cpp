@@ -196,6 +196,29 @@ TEST(SeamCarving, PassesThroughTheGapsOfProtectedBars) {
   EXPECT_EQ(crossings, 3);
 }
 
+// Rigid pixels rank above protected ones: with a protected bar across every column, seams cross
+// the bar (each once) and never the rigid block, however few of its pixels a crossing would take.
+TEST(SeamCarving, CrossesProtectedPixelsBeforeRigidOnes) {
+  const int w = 40, h = 30;
+  const Image img = noise_f32(w, h, 51);
+  Image sig = noise_f32(w, h, 52, 0.01f, 0.5f);
+  Image rigid(w, h, 1, SampleType::f32);
+  for (int y = 5; y < 25; ++y)
+    for (int x = 0; x < w; ++x) sig.row<float>(y)[x] = 1.0f;
+  for (int y = 12; y < 14; ++y)
+    for (int x = 10; x < 30; ++x) {
+      sig.row<float>(y)[x] = retarget::kRigidSignificance;
+      rigid.row<float>(y)[x] = 1.0f;
+    }
+  const int k = 15;  // 20 columns never meet the block
+  const auto seams = retarget::find_seams(img, sig, k);
+  for (int i = 0; i < k; ++i) {
+    for (int y = 0; y < h; ++y)
+      ASSERT_EQ(rigid.row<float>(y)[seams[i][y]], 0.0f) << "seam " << i << " row " << y;
+    rigid = retarget::remove_seams(rigid, {seams[i]});
+  }
+}
+
 TEST(SeamCarving, DiscardedStripeVanishesFirst) {
   const int w = 50, h = 30, x0 = 20, stripe = 6;
   const Image img = noise_f32(w, h, 41);

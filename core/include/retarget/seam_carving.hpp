@@ -17,6 +17,9 @@ using Seam = std::vector<int>;
 // copies a neighbour (masks, labels) so no new values appear.
 enum class Resample { linear, nearest };
 
+// Significance of a pixel that no seam may cross while any path avoids it (see find_seams).
+constexpr float kRigidSignificance = 2.0f;
+
 struct SeamOptions {
   // Cost of a pixel = significance_weight * significance + forward-energy cost of the edges the
   // removal creates (intensities in [0,1]). 1 and 0 in the map are hard protect/discard.
@@ -29,8 +32,10 @@ struct SeamOptions {
 // is in the coordinates of the image left after removing seams 0..i-1. `image` gives the
 // intensities for forward energy (any channel count), `significance` is 1-channel f32 of the same
 // size. Protected pixels (significance >= 1) are crossed only when no seam can avoid them;
-// discarded ones (<= 0) are taken first. Reports Progress{stage "seams"} and honours cancellation.
-// Throws Error(usage) for mismatched sizes or count out of range.
+// discarded ones (<= 0) are taken first. Rigid pixels (>= kRigidSignificance) are crossed only
+// when no seam can avoid them at any cost: a seam crosses any number of protected pixels first (a
+// kept piece beside a protected band that spans the photo stays whole). Reports Progress{stage "seams"} and
+// honours cancellation. Throws Error(usage) for mismatched sizes or count out of range.
 std::vector<Seam> find_seams(const Image& image, const Image& significance, int count,
                              const SeamOptions& options = {}, const JobControl& job = {});
 
