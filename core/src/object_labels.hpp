@@ -14,7 +14,15 @@ namespace retarget::detail {
 // spokes of a wheel, the rest of a half-found disc): it grows the earlier object it shares most
 // pixels with instead. Kept apart, it would be moved rigidly while the rest of its object is
 // squeezed, and the object would come out broken.
+// With `parts`, such an object is also kept as a part of the object it joined, so that the plan
+// can still keep it when that object is too large to keep.
+struct ObjectParts {
+  Image labels;                 // u16 of the labels' size: 0 = none, k = the k-th part
+  std::vector<int> object;      // per part: the label of the object it lies on
+  std::vector<float> strength;  // per part: its strength as its detector gave it
+};
+
 void join_objects(const Image& found, const std::vector<float>& found_strength, Image& labels,
-                  std::vector<float>& strength);
+                  std::vector<float>& strength, ObjectParts* parts = nullptr);
 
 }  // namespace retarget::detail

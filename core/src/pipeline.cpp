@@ -136,15 +136,29 @@ std::vector<Piece> pieces_of(const cv::Mat& mask) {
   return pieces;
 }
 
+// The bounding box of each label 1..n in one scan (empty where a label does not occur).
+std::vector<cv::Rect> label_boxes(const Image& labels, std::size_t n) {
+  std::vector<cv::Rect> boxes(n);
+  for (int y = 0; y < labels.height(); ++y) {
+    const std::uint16_t* l = labels.row<std::uint16_t>(y);
+    for (int x = 0; x < labels.width(); ++x)
+      if (l[x] && static_cast<std::size_t>(l[x]) <= n) boxes[l[x] - 1u] |= cv::Rect(x, y, 1, 1);
+  }
+  return boxes;
+}
+
 // Objects are kept rigid only while the rest of the photo keeps at least this share of its width
 // (height) when it shrinks; protected pixels need only fit.
 constexpr double kObjectsLeaveRest = 0.3;
 
 // What the plan keeps rigid: every protected pixel (significance exactly 1), which must fit, and
-// as many of the objects as fit with them, the most salient first. `whole` receives the
+// as many of the objects as fit with them, the most salient first; an object too large to keep
+// gives way to the parts found on it. `whole` receives the
 // protected pixels and every object: what no seam or crop may cut.
 Image rigid_pieces(const Image& significance, const Image& object_labels, const std::vector<float>& strength,
-                   Method m, int tw, int th, Image& whole) {
+                   const Image& part_labels, const std::vector<int>& part_object,
+                   const std::vector<float>& part_strength, float salient_strength, Method m, int tw, int th,
+                   Image& whole) {
   const int w = significance.width(), h = significance.height();
   Image rigid(w, h, 1, SampleType::u8);
   cv::Mat r = detail::as_mat(rigid);
@@ -157,31 +171,58 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
   whole = rigid;
   if (object_labels.empty() || strength.empty() || m == Method::scale) return rigid;
   cv::Mat wm = detail::as_mat(whole);
-  std::vector<int> order(strength.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return strength[a] > strength[b]; });
   // Each object is looked at inside its bounding box, grown by the pixel pieces_of adds: one scan
   // of the labels instead of one per object.
+  const std::vector<cv::Rect> boxes = label_boxes(object_labels, strength.size());
+  // The salient objects first, the most salient first; then, so that as many as can be are kept,
+  // the others by the share of the shrinking axes they take, the narrowest first.
+  const auto share_taken = [&](int i) {
+    const cv::Rect& b = boxes[static_cast<std::size_t>(i)];
+    return (tw < w ? static_cast<double>(b.width) / w : 0.0) +
+           (th < h ? static_cast<double>(b.height) / h : 0.0);
+  };
+  std::vector<int> order(strength.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    const bool sa = strength[a] >= salient_strength, sb = strength[b] >= salient_strength;
+    if (sa != sb) return sa;
+    if (sa) return strength[a] > strength[b];
+    return share_taken(a) < share_taken(b);
+  });
+  const std::vector<cv::Rect> part_boxes =
+      part_labels.empty() ? std::vector<cv::Rect>() : label_boxes(part_labels, part_object.size());
   const cv::Mat labels = detail::as_mat(object_labels);
-  std::vector<cv::Rect> boxes(strength.size());
-  for (int y = 0; y < h; ++y) {
-    const std::uint16_t* l = labels.ptr<std::uint16_t>(y);
-    for (int x = 0; x < w; ++x)
-      if (l[x] && static_cast<std::size_t>(l[x]) <= boxes.size()) boxes[l[x] - 1u] |= cv::Rect(x, y, 1, 1);
-  }
+  // Keeps label k of `from` (inside its box) rigid when it fits beside what is kept already.
+  const auto keep_if_fits = [&](const cv::Mat& from, const cv::Rect& b, int k) {
+    const cv::Rect box = detail::grown_box(b, 1, from.size());
+    const cv::Mat object = from(box) == k;
+    std::vector<Piece> with = pieces;
+    for (Piece p : pieces_of(object))
+      with.push_back({p.x0 + box.x, p.x1 + box.x, p.y0 + box.y, p.y1 + box.y});
+    if (!pieces_fit(with, m, w, h, tw, th, kObjectsLeaveRest)) return false;
+    pieces = std::move(with);
+    r(box).setTo(255, object);
+    return true;
+  };
+  std::vector<bool> let_go(strength.size() + 1, false);
   for (int i : order) {
     const cv::Rect& b = boxes[static_cast<std::size_t>(i)];
     if (b.empty()) continue;
     const cv::Rect box = detail::grown_box(b, 1, labels.size());
-    const cv::Mat object = labels(box) == i + 1;
-    wm(box).setTo(255, object);
-    std::vector<Piece> with = pieces;
-    for (Piece p : pieces_of(object))
-      with.push_back({p.x0 + box.x, p.x1 + box.x, p.y0 + box.y, p.y1 + box.y});
-    if (!pieces_fit(with, m, w, h, tw, th, kObjectsLeaveRest)) continue;
-    pieces = std::move(with);
-    r(box).setTo(255, object);
+    wm(box).setTo(255, labels(box) == i + 1);
+    let_go[static_cast<std::size_t>(i) + 1] = !keep_if_fits(labels, b, i + 1);
   }
+  // What was found on an object too large to keep is kept in its place, after every object that
+  // fits, the strongest first.
+  std::vector<int> parts;
+  for (std::size_t k = 0; k < part_boxes.size(); ++k) {
+    const int on = part_object[k];
+    if (on > 0 && static_cast<std::size_t>(on) < let_go.size() && let_go[on] && !part_boxes[k].empty())
+      parts.push_back(static_cast<int>(k));
+  }
+  std::stable_sort(parts.begin(), parts.end(),
+                   [&](int a, int c) { return part_strength[a] > part_strength[c]; });
+  for (int k : parts) keep_if_fits(detail::as_mat(part_labels), part_boxes[k], k + 1);
   return rigid;
 }
 
@@ -189,21 +230,21 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
 // about; their mean saliency is at least min_saliency), then the thin structures (a pole or a
 // stem costs few columns), then the distinct ones, the most distinct first.
 void add_distinct_objects(const Image& map, const PipelineOptions& options, Image& labels,
-                          std::vector<float>& strength) {
+                          std::vector<float>& strength, detail::ObjectParts& parts) {
   Image found;
   std::vector<float> relative;
   distinct_objects(map, options.distinct_objects, &relative, &found);
   for (float& r : relative) r *= options.objects.min_saliency * 0.999f;
-  detail::join_objects(found, relative, labels, strength);
+  detail::join_objects(found, relative, labels, strength, &parts);
 }
 
 void add_thin_structures(const Image& photo, const Image& tmask, const PipelineOptions& options,
-                         Image& labels, std::vector<float>& strength) {
+                         Image& labels, std::vector<float>& strength, detail::ObjectParts& parts) {
   Image found;
   std::vector<float> relative;
   thin_structures(photo, tmask, options.thin_structures, &relative, &found);
   for (float& r : relative) r = options.objects.min_saliency * (0.999f + 0.0009f * r);
-  detail::join_objects(found, relative, labels, strength);
+  detail::join_objects(found, relative, labels, strength, &parts);
 }
 
 std::shared_ptr<const Image> share(Image img) {
@@ -494,6 +535,9 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       Image objects(px.width(), px.height(), 1, SampleType::u8);
       object_strength_.clear();
       object_labels_ = Image();
+      part_labels_ = Image();
+      part_object_.clear();
+      part_strength_.clear();
       if (method_ == ResizeMethod::scale && edits_.significance.empty()) {
         significance = Image(px.width(), px.height(), 1, SampleType::f32);  // only the edits count
         results_.texture_saliency.reset();
@@ -532,9 +576,13 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
           salient_objects(sal.global, small_photo, small_tmask, options_.objects, &object_strength_, &labels);
           if (distinctness_.empty())
             distinctness_ = patch_distinctness(small_photo, options_.distinctness, job);
-          add_distinct_objects(distinctness_, options_, labels, object_strength_);
-          add_thin_structures(small_photo, small_tmask, options_, labels, object_strength_);
+          detail::ObjectParts parts;
+          add_distinct_objects(distinctness_, options_, labels, object_strength_, parts);
+          add_thin_structures(small_photo, small_tmask, options_, labels, object_strength_, parts);
           object_labels_ = resized(labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
+          part_labels_ = resized(parts.labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
+          part_object_ = std::move(parts.object);
+          part_strength_ = std::move(parts.strength);
         }
       }
       // Protect wins over discard where both masks are set, as in corrections.hpp: a removed
@@ -588,7 +636,8 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       const Image& significance = results_.significance ? *results_.significance : flat;
       // Objects too large to keep rigid are still not cropped off (a crop may cut only scenery).
       Image whole;
-      Image rigid = rigid_pieces(significance, object_labels_, object_strength_, m, target_width(),
+      Image rigid = rigid_pieces(significance, object_labels_, object_strength_, part_labels_, part_object_,
+                                 part_strength_, options_.objects.min_saliency, m, target_width(),
                                  target_height(), whole);
       results_.plan = std::make_shared<const OpPlan>(plan_retarget(
           guide, significance, rigid, whole, target_width(), target_height(), m, options_.multiop, job));

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <stop_token>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "retarget/distinctness.hpp"
@@ -146,6 +147,43 @@ TEST(Distinctness, ThePipelineKeepsADistinctObjectWhole) {
   EXPECT_GE(k.as_object, 0.95);
   EXPECT_GE(k.as_rigid, 0.95) << "the plan did not move the object as one piece";
   EXPECT_EQ(k.moved, "");
+}
+
+// A banded pole with a crossbar, 2 px wide, drawn into an RGB u8 photo; returns its mask.
+Image draw_pole(Image& photo, int x, int y0, int y1, int bar_y, int bar_w) {
+  Image mask(photo.width(), photo.height(), 1, SampleType::u8);
+  const auto paint = [&](int px, int py) {
+    const bool light = (py / 8) % 2 == 0;
+    std::uint8_t* p = photo.row<std::uint8_t>(py) + 3 * px;
+    p[0] = light ? 200 : 40, p[1] = light ? 180 : 40, p[2] = light ? 126 : 200;
+    mask.row<std::uint8_t>(py)[px] = 255;
+  };
+  for (int y = y0; y < y1; ++y)
+    for (int dx = 0; dx < 2; ++dx) paint(x + dx, y);
+  for (int y = bar_y; y < bar_y + 4; ++y)
+    for (int px = x + 1 - bar_w / 2; px < x + 1 + bar_w / 2; ++px) paint(px, y);
+  return mask;
+}
+
+// The coffee's cup and saucer are one salient object, too wide to keep at half the width. A disc
+// on the saucer and a pole standing on it are still kept: the pole joined the cup as a part of it
+// and is kept in its place; the disc is kept before a wider thin highlight on the spoon.
+TEST(Distinctness, ObjectsOnATooLargeObjectAreStillKept) {
+  const Image coffee = retarget::test::sample_at_width("coffee.jpg", 500).pixels;
+  const int w = coffee.width(), h = coffee.height();
+  Image with_pole = coffee;
+  const Image pole = draw_pole(with_pole, 107, 179, 329, 205, 32);
+  Image with_disc = coffee;
+  const Image disc = draw_striped_disc(with_disc, 0.15f * w, 0.62f * h, 0.06f * h);
+  for (const auto& [pixels, mask, what] :
+       {std::tuple{with_pole, pole, "pole"}, std::tuple{with_disc, disc, "disc"}}) {
+    const auto k =
+        retarget::test::through_pipeline(pixels, mask, retarget::ResizeMethod::synthesis, w / 2, h);
+    ASSERT_TRUE(k.complete) << what;
+    EXPECT_GE(k.as_object, 0.95) << what;
+    EXPECT_GE(k.as_rigid, 0.95) << "the " << what << " was squeezed with the saucer";
+    EXPECT_EQ(k.moved, "") << what;
+  }
 }
 
 // Objects stay rigid only while the rest of the photo keeps a fair share of its width: two discs

@@ -50,3 +50,24 @@ TEST(ObjectLabels, LaterObjectsJoinApartOrAsPartsOfEarlierOnes) {
   Image wrong(10, 10, 1, SampleType::u8);
   EXPECT_THROW(retarget::detail::join_objects(wrong, {}, labels, strength), retarget::Error);
 }
+
+// With parts asked for, what joined an earlier object is also kept as a part of it, with its own
+// pixels (also those it shares with the object) and strength; what stands apart is no part.
+TEST(ObjectLabels, WhatJoinsAnObjectIsKeptAsAPartOfIt) {
+  Image labels(100, 60, 1, SampleType::u16);
+  std::vector<float> strength{0.9f};
+  fill_box(labels, 10, 10, 60, 50, 1);  // a subject
+  Image found(100, 60, 1, SampleType::u16);
+  fill_box(found, 20, 20, 30, 30, 1);  // wholly on the subject
+  fill_box(found, 55, 20, 65, 30, 2);  // half on it
+  fill_box(found, 80, 20, 90, 30, 3);  // apart
+  retarget::detail::ObjectParts parts;
+  retarget::detail::join_objects(found, {0.5f, 0.4f, 0.3f}, labels, strength, &parts);
+  ASSERT_EQ(parts.object, (std::vector<int>{1, 1}));
+  EXPECT_EQ(parts.strength, (std::vector<float>{0.5f, 0.4f}));
+  EXPECT_EQ(count_label(parts.labels, 1), 100);
+  EXPECT_EQ(count_label(parts.labels, 2), 100) << "its pixels on the subject count too";
+  EXPECT_EQ(count_label(parts.labels, 3), 0);
+  EXPECT_EQ(strength.size(), 2u) << "the one apart is an object of its own";
+  EXPECT_EQ(count_label(labels, 1), 50 * 40 + 5 * 10);
+}

@@ -179,6 +179,12 @@ class Pipeline {
   Image tmask_edited_;                  // the tmask stage's result: detection and the user's T corrections
   std::vector<float> object_strength_;  // orders the objects for the plan, by label
   Image object_labels_;                 // u16 photo-sized labels of results_.objects
+  // Objects a later detector found on an earlier one (a ball on a saucer): u16 photo-sized labels,
+  // and per part the label of the object it lies on and its strength. The plan keeps them when
+  // the object they lie on is too large to keep.
+  Image part_labels_;
+  std::vector<int> part_object_;
+  std::vector<float> part_strength_;
   // The patch distinctness at the analysis resolution. It depends on the photo and the options
   // alone, so edits of the masks reuse it; set_options clears it.
   Image distinctness_;
