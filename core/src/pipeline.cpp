@@ -85,6 +85,25 @@ Image resized(const Image& src, int w, int h, int interpolation) {
   return detail::to_image(out);
 }
 
+// A given mask as 0/255: any non-zero value is texture.
+Image binary(const Image& mask) {
+  Image out = mask;
+  for (int y = 0; y < out.height(); ++y)
+    for (int x = 0; x < out.width(); ++x) out.row<std::uint8_t>(y)[x] = out.row<std::uint8_t>(y)[x] ? 255 : 0;
+  return out;
+}
+
+// A photo-sized 0/255 mask at the analysis size (area-averaged, then half or more is set).
+Image analysis_mask(const Image& mask, int w, int h) {
+  Image out = resized(mask, w, h, cv::INTER_AREA);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      auto& v = out.row<std::uint8_t>(y)[x];
+      v = v >= 128 ? 255 : 0;
+    }
+  return out;
+}
+
 // The bounding box [x0, x1) x [y0, y1) of a connected part of a mask.
 struct Piece {
   int x0, x1, y0, y1;
@@ -405,6 +424,7 @@ void Pipeline::set_seed(std::uint64_t seed) {
 void Pipeline::set_options(const PipelineOptions& options) {
   options_ = options;
   distinctness_ = Image();
+  detected_objects_.reset();
   invalidate(StageInput::options);
 }
 
@@ -417,6 +437,7 @@ void Pipeline::set_edits(PipelineEdits edits) {
                          !same_image(edits.discard, edits_.discard) ||
                          !same_image(edits.significance, edits_.significance) ||
                          !same_strokes(edits.strokes, edits_.strokes, false);
+  if (!same_image(edits.tmask, edits_.tmask)) detected_objects_.reset();
   edits_ = std::move(edits);
   if (t_changed) invalidate(StageInput::t_edits);
   if (s_changed) invalidate(StageInput::significance_edits);
@@ -506,6 +527,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
   switch (s) {
     case Stage::texture: {
       texture_ = detect_texture(photo_f32_, options_.texture, job);
+      detected_objects_.reset();
       results_.reliability = share(texture_.reliability);
       results_.tmask_raw = share(texture_.tmask_raw);
       results_.superpixel_labels = share(texture_.superpixels.labels);
@@ -516,11 +538,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       check_mask(edits_.tmask, photo_, "the T-mask");
       check_mask(edits_.tmask_add, photo_, "the T-add mask");
       check_mask(edits_.tmask_remove, photo_, "the T-remove mask");
-      Image tmask = edits_.tmask.empty() ? texture_.tmask : edits_.tmask;
-      if (!edits_.tmask.empty())  // a given mask: any non-zero value is texture
-        for (int y = 0; y < tmask.height(); ++y)
-          for (int x = 0; x < tmask.width(); ++x)
-            tmask.row<std::uint8_t>(y)[x] = tmask.row<std::uint8_t>(y)[x] ? 255 : 0;
+      Image tmask = edits_.tmask.empty() ? texture_.tmask : binary(edits_.tmask);
       paint_where(tmask, edits_.tmask_add, 255);
       paint_where(tmask, edits_.tmask_remove, 0);
       apply_strokes(edits_.strokes, 1.0f, &tmask, nullptr);
@@ -533,11 +551,8 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       check_mask(edits_.discard, photo_, "the discard mask");
       Image significance;
       Image objects(px.width(), px.height(), 1, SampleType::u8);
-      object_strength_.clear();
       object_labels_ = Image();
       part_labels_ = Image();
-      part_object_.clear();
-      part_strength_.clear();
       if (method_ == ResizeMethod::scale && edits_.significance.empty()) {
         significance = Image(px.width(), px.height(), 1, SampleType::f32);  // only the edits count
         results_.texture_saliency.reset();
@@ -554,12 +569,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
         // Saliency at the analysis resolution, then bilinear up to the photo.
         const int aw = texture_.tmask_raw.width(), ah = texture_.tmask_raw.height();
         const Image small_photo = resized(photo_f32_, aw, ah, cv::INTER_AREA);
-        Image small_tmask = resized(tmask_edited_, aw, ah, cv::INTER_AREA);
-        for (int y = 0; y < ah; ++y)
-          for (int x = 0; x < aw; ++x) {
-            auto& v = small_tmask.row<std::uint8_t>(y)[x];
-            v = v >= 128 ? 255 : 0;
-          }
+        const Image small_tmask = analysis_mask(tmask_edited_, aw, ah);
         SaliencyResult sal = saliency_significance(small_photo, small_tmask, options_.saliency, job);
         results_.texture_saliency = share(sal.texture);
         results_.global_saliency = share(sal.global);
@@ -571,18 +581,31 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
             float& v = significance.row<float>(y)[x];
             v = std::clamp(v, 1.0f / 255.0f, 254.0f / 255.0f);
           }
-        if (options_.keep_objects) {
+        if (options_.keep_objects && !detected_objects_) {
+          // With T corrections the objects come from the saliency of the uncorrected T-mask.
+          const Image base_tmask =
+              analysis_mask(edits_.tmask.empty() ? texture_.tmask : binary(edits_.tmask), aw, ah);
+          const bool corrected = !same_image(base_tmask, small_tmask);
+          const Image global =
+              corrected ? saliency_significance(small_photo, base_tmask, options_.saliency, job).global
+                        : sal.global;
+          DetectedObjects found;
           Image labels;
-          salient_objects(sal.global, small_photo, small_tmask, options_.objects, &object_strength_, &labels);
+          salient_objects(global, small_photo, base_tmask, options_.objects, &found.strength, &labels);
           if (distinctness_.empty())
             distinctness_ = patch_distinctness(small_photo, options_.distinctness, job);
           detail::ObjectParts parts;
-          add_distinct_objects(distinctness_, options_, labels, object_strength_, parts);
-          add_thin_structures(small_photo, small_tmask, options_, labels, object_strength_, parts);
-          object_labels_ = resized(labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
-          part_labels_ = resized(parts.labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
-          part_object_ = std::move(parts.object);
-          part_strength_ = std::move(parts.strength);
+          add_distinct_objects(distinctness_, options_, labels, found.strength, parts);
+          add_thin_structures(small_photo, base_tmask, options_, labels, found.strength, parts);
+          found.labels = resized(labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
+          found.part_labels = resized(parts.labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
+          found.part_object = std::move(parts.object);
+          found.part_strength = std::move(parts.strength);
+          detected_objects_ = std::make_shared<const DetectedObjects>(std::move(found));
+        }
+        if (options_.keep_objects) {
+          object_labels_ = detected_objects_->labels;
+          part_labels_ = detected_objects_->part_labels;
         }
       }
       // Protect wins over discard where both masks are set, as in corrections.hpp: a removed
@@ -606,9 +629,11 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
         const std::uint8_t* t = t_by_user.row<std::uint8_t>(y);
         std::uint8_t* o = objects.row<std::uint8_t>(y);
         std::uint16_t* l = object_labels_.empty() ? nullptr : object_labels_.row<std::uint16_t>(y);
+        std::uint16_t* pl = part_labels_.empty() ? nullptr : part_labels_.row<std::uint16_t>(y);
         std::uint8_t* k = keep.row<std::uint8_t>(y);
         for (int x = 0; x < px.width(); ++x) {
           if (l && l[x] && (t[x] || sg[x] <= 0.0f)) l[x] = 0;
+          if (pl && pl[x] && (t[x] || sg[x] <= 0.0f)) pl[x] = 0;
           o[x] = l && l[x] ? 255 : 0;
           k[x] = o[x] || sg[x] >= 1.0f ? 255 : 0;
         }
@@ -636,9 +661,12 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       const Image& significance = results_.significance ? *results_.significance : flat;
       // Objects too large to keep rigid are still not cropped off (a crop may cut only scenery).
       Image whole;
-      Image rigid = rigid_pieces(significance, object_labels_, object_strength_, part_labels_, part_object_,
-                                 part_strength_, options_.objects.min_saliency, m, target_width(),
-                                 target_height(), whole);
+      static const DetectedObjects kNone;
+      const DetectedObjects& found =
+          detected_objects_ && !object_labels_.empty() ? *detected_objects_ : kNone;
+      Image rigid = rigid_pieces(significance, object_labels_, found.strength, part_labels_,
+                                 found.part_object, found.part_strength, options_.objects.min_saliency, m,
+                                 target_width(), target_height(), whole);
       results_.plan = std::make_shared<const OpPlan>(plan_retarget(
           guide, significance, rigid, whole, target_width(), target_height(), m, options_.multiop, job));
       results_.rigid = share(std::move(rigid));

@@ -175,16 +175,23 @@ class Pipeline {
   SynthesisBackend& backend_instance();
   std::array<StageStats, kStageCount> stats_{};
   PipelineResults results_;
-  TextureMaps texture_;                 // kept whole for dumps
-  Image tmask_edited_;                  // the tmask stage's result: detection and the user's T corrections
-  std::vector<float> object_strength_;  // orders the objects for the plan, by label
-  Image object_labels_;                 // u16 photo-sized labels of results_.objects
-  // Objects a later detector found on an earlier one (a ball on a saucer): u16 photo-sized labels,
-  // and per part the label of the object it lies on and its strength. The plan keeps them when
-  // the object they lie on is too large to keep.
-  Image part_labels_;
-  std::vector<int> part_object_;
-  std::vector<float> part_strength_;
+  TextureMaps texture_;  // kept whole for dumps
+  Image tmask_edited_;   // the tmask stage's result: detection and the user's T corrections
+  // The objects the detectors find, from the photo and the detected (or given) T-mask, not from
+  // the user's corrections of it: a correction in one place cannot make the detectors take
+  // another region out of the T-mask. Kept until the detection, a given T-mask or the options
+  // change. `parts` are objects a later detector found on an earlier one (a ball on a saucer),
+  // kept when the object they lie on is too large to keep.
+  struct DetectedObjects {
+    Image labels;                 // u16, photo-sized: 0 = none, k = the k-th object
+    std::vector<float> strength;  // per object: orders them for the plan
+    Image part_labels;            // u16, photo-sized
+    std::vector<int> part_object;
+    std::vector<float> part_strength;
+  };
+  std::shared_ptr<const DetectedObjects> detected_objects_;
+  // This run's objects: the detected ones less those the user's corrections overrule.
+  Image object_labels_, part_labels_;
   // The patch distinctness at the analysis resolution. It depends on the photo and the options
   // alone, so edits of the masks reuse it; set_options clears it.
   Image distinctness_;
