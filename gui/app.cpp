@@ -272,9 +272,12 @@ void App::pace_frames() {
   input_seen_ = false;
 }
 
+bool App::scripted() const {
+  return args_.screenshot || args_.quit_after_export;
+}
+
 void App::request_quit() {
-  const bool scripted = args_.screenshot || args_.quit_after_export;
-  if (doc_ && doc_->modified() && !scripted)
+  if (doc_ && doc_->modified() && !scripted())
     messages_.ask("Quit and lose the strokes and settings since the last save? (Ctrl+S saves the session.)",
                   Action::quit_discarding_changes, "Quit");
   else
@@ -510,7 +513,19 @@ void App::handle_shortcuts() {
 void App::execute(Command& c) {
   std::visit(Overloaded{
                  [&](Action a) { execute(a); },
-                 [&](OpenPath& o) { open_path(o.path); },
+                 [&](OpenPath& o) {
+                   // Opening another document replaces this one: ask before its edits are lost.
+                   if (doc_ && doc_->modified() && !o.discard_changes && !scripted()) {
+                     OpenPath yes = o;
+                     yes.discard_changes = true;
+                     messages_.ask("Open " + o.path.filename().string() +
+                                       " and lose the strokes and settings since the last save? (Ctrl+S "
+                                       "saves the session.)",
+                                   std::move(yes), "Open");
+                   } else {
+                     open_path(o.path);
+                   }
+                 },
                  [&](SaveSessionTo& s) { save_session(s.path, s.overwrite); },
                  [&](ExportTo& e) {
                    std::error_code ec;

@@ -77,6 +77,7 @@ class App {
   void execute(Action a);
   // Quits, or asks first when the document has changes a quit would lose.
   void request_quit();
+  bool scripted() const;  // a screenshot or export run: nobody is there to answer questions
 
   // Files
   void open_path(const std::filesystem::path& path);

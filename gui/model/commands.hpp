@@ -40,6 +40,7 @@ enum class Action {
 
 struct OpenPath {  // a photo, or a session when it ends in .json
   std::filesystem::path path;
+  bool discard_changes = false;  // the user said so: the open document's unsaved edits may go
 };
 struct SaveSessionTo {
   std::filesystem::path path;

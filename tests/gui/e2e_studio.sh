@@ -1,8 +1,9 @@
 #!/bin/bash
 # End-to-end test of retarget-studio: starts the real program under Xvfb on a copy of a sample
 # photo, paints one T-mask stroke with real pointer events, runs (R), saves the session (Ctrl+S),
-# exports (Ctrl+E, Enter), captures the screen, paints a second stroke and checks that Ctrl+Q asks
-# before losing it, saves, quits (Ctrl+Q), and checks what it saved and drew.
+# exports (Ctrl+E, Enter), captures the screen, paints a second stroke and checks that Ctrl+Q and
+# opening another photo ask before losing it, saves, opens the export, quits (Ctrl+Q), and checks
+# what it saved and drew.
 #
 #   e2e_studio.sh STUDIO SAMPLE      (ctest runs it; exit 77 = skipped: tools missing)
 #
@@ -114,8 +115,24 @@ kill -0 $pid 2>/dev/null || fail "Ctrl+Q quit without asking although a stroke w
 xdotool key Escape
 sleep 0.5
 kill -0 $pid 2>/dev/null || fail "the program quit although the question was cancelled"
+# Opening another photo (the export, second in the file browser's list, after the config folder)
+# must ask too; cancelled, the edited photo stays. Once saved, it opens without a question.
+open_export() {
+  xdotool key ctrl+o
+  sleep 1
+  xdotool mousemove --window "$wid" $((WIDTH / 2 - 270)) $((HEIGHT / 2 - 132))
+  sleep 0.3
+  xdotool click --repeat 2 --delay 80 1
+  sleep 1.5
+}
+open_export
+[[ "$(xdotool getwindowname "$wid")" == "photo.jpg*"* ]] || fail "another photo opened without asking although a stroke was unsaved"
+xdotool key Escape
+sleep 0.5
 xdotool key ctrl+s
 sleep 1
+open_export
+wait_title "photo-retargeted.jpg" 60
 xdotool key ctrl+q
 for _ in $(seq 1 50); do kill -0 $pid 2>/dev/null || break; sleep 0.2; done
 kill -0 $pid 2>/dev/null && fail "the program did not quit on Ctrl+Q"
