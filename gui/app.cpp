@@ -514,7 +514,9 @@ void App::execute(Command& c) {
   std::visit(Overloaded{
                  [&](Action a) { execute(a); },
                  [&](OpenPath& o) {
-                   // Opening another document replaces this one: ask before its edits are lost.
+                   // Opening another document replaces this one: ask before its edits are lost
+                   // (one question at a time: a file dropped while one is open waits for nothing).
+                   if (messages_.open() && !o.discard_changes) return;
                    if (doc_ && doc_->modified() && !o.discard_changes && !scripted()) {
                      OpenPath yes = o;
                      yes.discard_changes = true;

@@ -164,27 +164,41 @@ struct Work {
   Image sig;     // f32 significance
   Image labels;  // u8 nearest palette colour per pixel
   Image keep;    // u8 regions the crop must not cut (rigid ones and whole ones), or empty
+  Image rigid;   // u8 rigid regions (seams cross whole ones first), or empty
 
   int width() const { return sig.width(); }
   Work transposed() const {
     return {retarget::transposed(rgb), retarget::transposed(sig), retarget::transposed(labels),
-            transposed_mask(keep)};
+            transposed_mask(keep), transposed_mask(rigid)};
   }
   Work cropped(int x0, int len) const {
-    return {crop_columns(rgb, x0, len), crop_columns(sig, x0, len), crop_columns(labels, x0, len),
-            keep.empty() ? Image() : crop_columns(keep, x0, len)};
+    const auto crop = [&](const Image& m) { return m.empty() ? Image() : crop_columns(m, x0, len); };
+    return {crop_columns(rgb, x0, len), crop_columns(sig, x0, len), crop_columns(labels, x0, len), crop(keep),
+            crop(rigid)};
   }
   Work removed(const std::vector<Seam>& seams) const {
-    return {remove_seams(rgb, seams), remove_seams(sig, seams), remove_seams(labels, seams),
-            keep.empty() ? Image() : remove_seams(keep, seams)};
+    const auto remove = [&](const Image& m) { return m.empty() ? Image() : remove_seams(m, seams); };
+    return {remove_seams(rgb, seams), remove_seams(sig, seams), remove_seams(labels, seams), remove(keep),
+            remove(rigid)};
   }
   Work inserted(const std::vector<Seam>& source_seams) const {
+    const auto insert = [&](const Image& m) {
+      return m.empty() ? Image() : insert_seams(m, source_seams, Resample::nearest);
+    };
     return {insert_seams(rgb, source_seams, Resample::linear),
             insert_seams(sig, source_seams, Resample::linear),
-            insert_seams(labels, source_seams, Resample::nearest),
-            keep.empty() ? Image() : insert_seams(keep, source_seams, Resample::nearest)};
+            insert_seams(labels, source_seams, Resample::nearest), insert(keep), insert(rigid)};
   }
 };
+
+// The significance the seam finder sees: the rigid regions above everything else, so that when a
+// whole region (protected, 1) spans the photo, seams cross it rather than a rigid piece.
+Image seam_significance(const Image& sig, const Image& rigid) {
+  if (rigid.empty()) return sig;
+  Image s = sig;
+  detail::as_mat(s).setTo(kRigidSignificance, detail::as_mat(rigid) != 0);
+  return s;
+}
 
 // The seams of one crop amount, found up to the largest count needed, with what each one costs.
 struct SeamRun {
@@ -214,15 +228,16 @@ SeamRun run_seams(const Work& in, int count, bool insert, int palette_size, cons
   };
   if (count == 0) return run;
   if (!insert) {
-    run.steps.push_back(find_seams(in.rgb, in.sig, count, options, job));
+    run.steps.push_back(find_seams(in.rgb, seam_significance(in.sig, in.rigid), count, options, job));
     account(in, seams_in_source(run.steps[0], in.width()));
     return run;
   }
   Work current = in;
   for (int left = count; left > 0;) {
     const int n = std::min(left, current.width());
-    run.steps.push_back(
-        seams_in_source(find_seams(current.rgb, current.sig, n, options, job), current.width()));
+    run.steps.push_back(seams_in_source(
+        find_seams(current.rgb, seam_significance(current.sig, current.rigid), n, options, job),
+        current.width()));
     account(current, run.steps.back());
     left -= n;
     if (left > 0) current = current.inserted(run.steps.back());
@@ -432,15 +447,6 @@ struct Full {
   Image whole;  // what the crop must not cut: the rigid and the whole regions, or empty
 };
 
-// The significance the seam finder sees: the rigid regions above everything else, so that when a
-// whole region (protected, 1) spans the photo, seams cross it rather than a rigid piece.
-Image seam_significance(const Full& cur) {
-  if (cur.keep.empty()) return cur.sig;
-  Image s = cur.sig;
-  detail::as_mat(s).setTo(kRigidSignificance, detail::as_mat(cur.keep) != 0);
-  return s;
-}
-
 // Appends the ops of one axis (given as the width of the oriented `cur`) and updates `cur`.
 void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOptions& opt,
                 std::vector<Op>& ops, const JobControl& job, double from, double to) {
@@ -463,7 +469,8 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOpti
   if (seams == 0) return;
   if (change < 0) {
     SeamOp op{axis, false,
-              find_seams(cur.image, seam_significance(cur), seams, opt.seams, sub_job(job, from, to))};
+              find_seams(cur.image, seam_significance(cur.sig, cur.keep), seams, opt.seams,
+                         sub_job(job, from, to))};
     cur.image = remove_seams(cur.image, op.seams);
     cur.sig = remove_seams(cur.sig, op.seams);
     if (!cur.keep.empty()) cur.keep = remove_seams(cur.keep, op.seams);
@@ -476,10 +483,10 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOpti
     const int n = std::min(left, cur.sig.width());
     const double f0 = from + (to - from) * (seams - left) / seams,
                  f1 = from + (to - from) * (seams - left + n) / seams;
-    SeamOp op{
-        axis, true,
-        seams_in_source(find_seams(cur.image, seam_significance(cur), n, opt.seams, sub_job(job, f0, f1)),
-                        cur.sig.width())};
+    SeamOp op{axis, true,
+              seams_in_source(find_seams(cur.image, seam_significance(cur.sig, cur.keep), n, opt.seams,
+                                         sub_job(job, f0, f1)),
+                              cur.sig.width())};
     cur.image = insert_seams(cur.image, op.seams, Resample::linear);
     cur.sig = insert_seams(cur.sig, op.seams, Resample::linear);
     if (!cur.keep.empty()) cur.keep = insert_seams(cur.keep, op.seams, Resample::nearest);
@@ -587,8 +594,9 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
   check_options(options);
   job.check_cancel();
   job.report({"plan", 0, 0, 0.0, 0.0});
-  // Kept regions are rigid: no seam may enter them (significance 1 is the seam finder's hard
-  // protection), no crop cuts them, and the final scale copies their columns and rows.
+  // Kept regions are rigid: no seam may enter them (the seam finder's rigid tier, above the
+  // protection of significance 1 that the whole regions get), no crop cuts them, and the final
+  // scale copies their columns and rows.
   const Image rigid = rigid_regions(keep);
   // What neither a seam nor the crop may enter: the rigid regions and the whole ones.
   Image uncut = rigid;
@@ -598,7 +606,12 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
     b.setTo(255, detail::as_mat(whole) != 0);
     uncut = rigid_regions(both);
   }
+  // Values above 1 would reach the seam finder's rigid tier: 1 is the most a map can say.
   Image significance = significance_in;
+  for (int y = 0; y < h; ++y) {
+    float* s = significance.row<float>(y);
+    for (int x = 0; x < w; ++x) s[x] = std::min(s[x], 1.0f);
+  }
   if (!uncut.empty())
     for (int y = 0; y < h; ++y) {
       float* s = significance.row<float>(y);
@@ -630,6 +643,11 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
     cv::Mat small_keep;
     cv::resize(detail::as_mat(uncut), small_keep, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
     source.keep = detail::to_image(small_keep != 0);
+  }
+  if (!rigid.empty()) {
+    cv::Mat small_rigid;
+    cv::resize(detail::as_mat(rigid), small_rigid, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
+    source.rigid = detail::to_image(small_rigid != 0);
   }
   const Image lab = detail::to_lab(source.rgb);
   ctx.palette = detail::dominant_colours(lab, options.dominant_colours, job);

@@ -15,8 +15,6 @@ void join_objects(const Image& found_labels, const std::vector<float>& found_str
       found_labels.type() != SampleType::u16 || labels.type() != SampleType::u16 ||
       found_labels.channels() != 1 || labels.channels() != 1)
     throw Error(ErrorKind::usage, "join_objects needs two 1-channel u16 label images of one size");
-  if (parts && parts->labels.empty())
-    parts->labels = Image(labels.width(), labels.height(), 1, SampleType::u16);
   constexpr double kSameThing = 0.2;  // share of an object's pixels on an earlier one
   const cv::Mat found = as_mat(found_labels);
   cv::Mat all = as_mat(labels);
@@ -36,6 +34,7 @@ void join_objects(const Image& found_labels, const std::vector<float>& found_str
       const int joined = static_cast<int>(std::max_element(shared.begin(), shared.end()) - shared.begin());
       all.setTo(joined, own);
       if (parts && parts->object.size() < 65535) {
+        if (parts->labels.empty()) parts->labels = Image(labels.width(), labels.height(), 1, SampleType::u16);
         parts->object.push_back(joined);
         parts->strength.push_back(found_strength[i]);
         as_mat(parts->labels)

@@ -17,7 +17,7 @@ namespace retarget::detail {
 // With `parts`, such an object is also kept as a part of the object it joined, so that the plan
 // can still keep it when that object is too large to keep.
 struct ObjectParts {
-  Image labels;                 // u16 of the labels' size: 0 = none, k = the k-th part
+  Image labels;                 // u16 of the labels' size: 0 = none, k = the k-th part; empty: none
   std::vector<int> object;      // per part: the label of the object it lies on
   std::vector<float> strength;  // per part: its strength as its detector gave it
 };

@@ -598,7 +598,8 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
           add_distinct_objects(distinctness_, options_, labels, found.strength, parts);
           add_thin_structures(small_photo, base_tmask, options_, labels, found.strength, parts);
           found.labels = resized(labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
-          found.part_labels = resized(parts.labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
+          if (!parts.labels.empty())
+            found.part_labels = resized(parts.labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
           found.part_object = std::move(parts.object);
           found.part_strength = std::move(parts.strength);
           detected_objects_ = std::make_shared<const DetectedObjects>(std::move(found));

@@ -16,8 +16,9 @@
 // plus its ordinary energy, at most H * C in magnitude: 2^31 for 16384 rows at the default weight,
 // where a double still resolves 5e-7, so the ordinary energy keeps deciding between paths that
 // cross the same number of reserved pixels. (A float M would round it away entirely.) Rigid
-// pixels cost C2, a power of two above any path of protected and ordinary pixels (H * (C + 2 +
-// weight)); only paths that cannot avoid them reach magnitudes where the ordinary energy blurs.
+// pixels cost C2, a power of two above the span of any path of protected, discarded and ordinary
+// pixels (2 * H * C + H * (weight + 2)); only paths that cannot avoid them reach magnitudes where
+// the ordinary energy blurs.
 #include "retarget/seam_carving.hpp"
 
 #include <algorithm>
@@ -155,8 +156,9 @@ class Carver {
     // C exceeds every ordinary path cost: per row at most weight*1 + 2 (see the file comment).
     const double bound = static_cast<double>(h_) * (static_cast<double>(weight) + 2.0) + 1.0;
     const float big = static_cast<float>(std::exp2(std::ceil(std::log2(bound))));
+    // Above any path of protected, discarded (-big) and ordinary pixels: a span of 2 * H * big.
     const float rigid =
-        static_cast<float>(std::exp2(std::ceil(std::log2(static_cast<double>(h_) * big + bound))));
+        static_cast<float>(std::exp2(std::ceil(std::log2(2.0 * static_cast<double>(h_) * big + bound))));
     for (int y = 0; y < h_; ++y) {
       Cell* row = cells(y);
       switch (image.type()) {

@@ -123,9 +123,9 @@ open_export() {
   xdotool mousemove --window "$wid" $((WIDTH / 2 - 270)) $((HEIGHT / 2 - 132))
   sleep 0.3
   xdotool click --repeat 2 --delay 80 1
-  sleep 1.5
 }
 open_export
+sleep 4  # the export (400 px) opens in well under a second when nothing asks
 [[ "$(xdotool getwindowname "$wid")" == "photo.jpg*"* ]] || fail "another photo opened without asking although a stroke was unsaved"
 xdotool key Escape
 sleep 0.5
