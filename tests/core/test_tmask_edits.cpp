@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -51,4 +52,45 @@ TEST(TmaskEdits, ACorrectionChangesTheTMaskOnlyWhereItIsPainted) {
             << ", " << fy << ")";
       }
   }
+}
+
+// The detected objects are kept across corrections, but not across a new given T-mask or new
+// options: after either, the pipeline finds the objects a fresh one finds.
+TEST(TmaskEdits, ObjectsFollowAGivenTMaskAndTheOptions) {
+  const retarget::Photo photo = retarget::test::sample_at_width("cameraman.png", 300);
+  const int w = photo.pixels.width(), h = photo.pixels.height();
+  Image lawn(w, h, 1, retarget::SampleType::u8);  // the lower half as texture
+  for (int y = h / 2; y < h; ++y)
+    for (int x = 0; x < w; ++x) lawn.row<std::uint8_t>(y)[x] = 255;
+  const auto objects_of = [&](Pipeline& p) {
+    p.run_until(Stage::significance, {});
+    return *p.results().objects;
+  };
+  const auto fresh = [&](const retarget::PipelineEdits& edits, const retarget::PipelineOptions& options) {
+    Pipeline p(photo);
+    p.set_options(options);
+    p.set_method(retarget::ResizeMethod::synthesis);
+    p.set_target(w / 2, h);
+    p.set_edits(edits);
+    return objects_of(p);
+  };
+  Pipeline p(photo);
+  p.set_method(retarget::ResizeMethod::synthesis);
+  p.set_target(w / 2, h);
+  const Image detected = objects_of(p);
+  retarget::PipelineEdits given;
+  given.tmask = lawn;
+  p.set_edits(given);
+  const Image with_lawn = objects_of(p);
+  EXPECT_TRUE(with_lawn.size_bytes() == detected.size_bytes() &&
+              std::memcmp(with_lawn.data(), fresh(given, {}).data(), with_lawn.size_bytes()) == 0)
+      << "a given T-mask must replace the objects of the detected one";
+  EXPECT_NE(std::memcmp(with_lawn.data(), detected.data(), detected.size_bytes()), 0)
+      << "the given T-mask should change what is an object (else this test shows nothing)";
+  retarget::PipelineOptions options;
+  options.objects.min_saliency = 0.6f;
+  p.set_options(options);
+  const Image stricter = objects_of(p);
+  EXPECT_EQ(std::memcmp(stricter.data(), fresh(given, options).data(), stricter.size_bytes()), 0)
+      << "new options must make the detectors run again";
 }
