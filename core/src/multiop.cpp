@@ -606,19 +606,13 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
     b.setTo(255, detail::as_mat(whole) != 0);
     uncut = rigid_regions(both);
   }
-  // Values above 1 would reach the seam finder's rigid tier: 1 is the most a map can say.
+  // At most 1 (above it is the seam finder's rigid tier), and 1 where nothing may cut.
   Image significance = significance_in;
   for (int y = 0; y < h; ++y) {
     float* s = significance.row<float>(y);
-    for (int x = 0; x < w; ++x) s[x] = std::min(s[x], 1.0f);
+    const std::uint8_t* k = uncut.empty() ? nullptr : uncut.row<std::uint8_t>(y);
+    for (int x = 0; x < w; ++x) s[x] = k && k[x] ? 1.0f : std::min(s[x], 1.0f);
   }
-  if (!uncut.empty())
-    for (int y = 0; y < h; ++y) {
-      float* s = significance.row<float>(y);
-      const std::uint8_t* k = uncut.row<std::uint8_t>(y);
-      for (int x = 0; x < w; ++x)
-        if (k[x]) s[x] = 1.0f;
-    }
 
   OpPlan plan;
   plan.source_width = w;
@@ -639,16 +633,14 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
   Work source;
   source.rgb = detail::to_image(small);
   source.sig = detail::to_image(small_sig);
-  if (!uncut.empty()) {
-    cv::Mat small_keep;
-    cv::resize(detail::as_mat(uncut), small_keep, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
-    source.keep = detail::to_image(small_keep != 0);
-  }
-  if (!rigid.empty()) {
-    cv::Mat small_rigid;
-    cv::resize(detail::as_mat(rigid), small_rigid, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
-    source.rigid = detail::to_image(small_rigid != 0);
-  }
+  const auto small_mask = [&](const Image& m) {
+    if (m.empty()) return Image();
+    cv::Mat small_m;
+    cv::resize(detail::as_mat(m), small_m, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
+    return detail::to_image(small_m != 0);
+  };
+  source.keep = small_mask(uncut);
+  source.rigid = small_mask(rigid);
   const Image lab = detail::to_lab(source.rgb);
   ctx.palette = detail::dominant_colours(lab, options.dominant_colours, job);
   source.labels = detail::palette_labels(lab, ctx.palette);

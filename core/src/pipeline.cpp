@@ -211,10 +211,8 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
   const std::vector<cv::Rect> part_boxes =
       part_labels.empty() ? std::vector<cv::Rect>() : label_boxes(part_labels, part_object.size());
   const cv::Mat labels = detail::as_mat(object_labels);
-  // Keeps label k of `from` (inside its box) rigid when it fits beside what is kept already.
-  const auto keep_if_fits = [&](const cv::Mat& from, const cv::Rect& b, int k) {
-    const cv::Rect box = detail::grown_box(b, 1, from.size());
-    const cv::Mat object = from(box) == k;
+  // Keeps `object` (a mask of the photo's `box`) rigid when it fits beside what is kept already.
+  const auto keep_if_fits = [&](const cv::Rect& box, const cv::Mat& object) {
     std::vector<Piece> with = pieces;
     for (Piece p : pieces_of(object))
       with.push_back({p.x0 + box.x, p.x1 + box.x, p.y0 + box.y, p.y1 + box.y});
@@ -228,8 +226,9 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
     const cv::Rect& b = boxes[static_cast<std::size_t>(i)];
     if (b.empty()) continue;
     const cv::Rect box = detail::grown_box(b, 1, labels.size());
-    wm(box).setTo(255, labels(box) == i + 1);
-    let_go[static_cast<std::size_t>(i) + 1] = !keep_if_fits(labels, b, i + 1);
+    const cv::Mat object = labels(box) == i + 1;
+    wm(box).setTo(255, object);
+    let_go[static_cast<std::size_t>(i) + 1] = !keep_if_fits(box, object);
   }
   // What was found on an object too large to keep is kept in its place, after every object that
   // fits, the strongest first.
@@ -241,13 +240,17 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
   }
   std::stable_sort(parts.begin(), parts.end(),
                    [&](int a, int c) { return part_strength[a] > part_strength[c]; });
-  for (int k : parts) keep_if_fits(detail::as_mat(part_labels), part_boxes[k], k + 1);
+  const cv::Mat part_mat = detail::as_mat(part_labels);
+  for (int k : parts) {
+    const cv::Rect box = detail::grown_box(part_boxes[k], 1, part_mat.size());
+    keep_if_fits(box, part_mat(box) == k + 1);
+  }
   return rigid;
 }
 
-// The strength orders the objects when not all fit: the salient ones first (what the photo is
-// about; their mean saliency is at least min_saliency), then the thin structures (a pole or a
-// stem costs few columns), then the distinct ones, the most distinct first.
+// Strengths below min_saliency mark the objects that are not salient (rigid_pieces places them
+// after the salient ones, narrowest first); among the parts of an object they order thin
+// structures before distinct objects, the most distinct first.
 void add_distinct_objects(const Image& map, const PipelineOptions& options, Image& labels,
                           std::vector<float>& strength, detail::ObjectParts& parts) {
   Image found;
@@ -602,7 +605,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
             found.part_labels = resized(parts.labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
           found.part_object = std::move(parts.object);
           found.part_strength = std::move(parts.strength);
-          detected_objects_ = std::make_shared<const DetectedObjects>(std::move(found));
+          detected_objects_ = std::move(found);
         }
         if (options_.keep_objects) {
           object_labels_ = detected_objects_->labels;

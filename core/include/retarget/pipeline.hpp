@@ -17,6 +17,7 @@
 #include <functional>
 #include <future>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -189,7 +190,7 @@ class Pipeline {
     std::vector<int> part_object;
     std::vector<float> part_strength;
   };
-  std::shared_ptr<const DetectedObjects> detected_objects_;
+  std::optional<DetectedObjects> detected_objects_;
   // This run's objects: the detected ones less those the user's corrections overrule.
   Image object_labels_, part_labels_;
   // The patch distinctness at the analysis resolution. It depends on the photo and the options
