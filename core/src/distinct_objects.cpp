@@ -1,6 +1,6 @@
 // Distinct objects from a patch-distinctness map: candidates well above the photo's typical
 // distinctness, kept when they are about the most distinct thing in the photo and stand out from
-// their surroundings.
+// their surroundings; and the cores of those objects, their most distinct parts.
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
@@ -20,7 +20,8 @@ void check(const Image& map, const DistinctObjectOptions& o) {
   if (!in(o.candidate_ratio, 0.0f, 100.0f) || !in(o.min_distance, 0.0f, 1000.0f) ||
       !in(o.min_peak_ratio, 0.0f, 100.0f) || !in(o.min_relative_peak, 0.0f, 1.0f) ||
       !in(o.min_ring_contrast, 0.0f, 100.0f) || !in(o.min_area, 0.0f, 1.0f) ||
-      !in(o.max_area, o.min_area, 1.0f) || !in(o.margin, 0.0f, 0.25f))
+      !in(o.max_area, o.min_area, 1.0f) || !in(o.margin, 0.0f, 0.25f) || !in(o.core_fraction, 0.0f, 1.0f) ||
+      !in(o.max_core_share, 0.0f, 1.0f))
     throw Error(ErrorKind::usage, "distinct_objects: an option is out of range");
 }
 
@@ -91,6 +92,47 @@ Image distinct_objects(const Image& map, const DistinctObjectOptions& o, std::ve
   }
   if (labels_out) *labels_out = detail::to_image(labels_all);
   return out;
+}
+
+Image distinct_cores(const Image& map, const Image& labels, const DistinctObjectOptions& o,
+                     std::vector<int>* core_object) {
+  check(map, o);
+  if (labels.type() != SampleType::u16 || labels.channels() != 1 || labels.width() != map.width() ||
+      labels.height() != map.height())
+    throw Error(ErrorKind::usage, "distinct_cores needs 1-channel u16 labels of the map's size");
+  const cv::Mat d = detail::as_mat(map), objects = detail::as_mat(labels);
+  const int w = d.cols, h = d.rows;
+  const double min_core = 0.25 * o.min_area * w * h;
+  const int grow = std::max(1, static_cast<int>(std::lround(o.margin * std::max(w, h))));
+  cv::Mat cores = cv::Mat::zeros(h, w, CV_16U);
+  if (core_object) core_object->clear();
+  double top = 0.0;
+  cv::minMaxLoc(objects, nullptr, &top);
+  int count = 0;
+  for (int k = 1; k <= static_cast<int>(top) && count < 65535; ++k) {
+    const cv::Mat whole = objects == k;
+    const int area = cv::countNonZero(whole);
+    if (area == 0) continue;
+    const cv::Rect box = cv::boundingRect(whole);
+    const cv::Mat object = whole(box);
+    double peak = 0.0;
+    cv::minMaxLoc(d(box), nullptr, &peak, nullptr, nullptr, object);
+    const cv::Mat strong = object & (d(box) >= o.core_fraction * peak);
+    cv::Mat parts, stats, centroids;
+    const int n = cv::connectedComponentsWithStats(strong, parts, stats, centroids, 8, CV_32S);
+    for (int i = 1; i < n && count < 65535; ++i) {
+      const int a = stats.at<int>(i, cv::CC_STAT_AREA);
+      if (a > o.max_core_share * area || a < min_core) continue;
+      const cv::Rect core_box = detail::component_box(stats, i) + box.tl();
+      const cv::Rect grown_box = detail::grown_box(core_box, grow, d.size());
+      cv::Mat core = cv::Mat::zeros(grown_box.size(), CV_8U);
+      core(core_box - grown_box.tl()).setTo(255, parts(detail::component_box(stats, i)) == i);
+      cv::dilate(core, core, detail::disc(grow));
+      cores(grown_box).setTo(++count, core & (cores(grown_box) == 0));
+      if (core_object) core_object->push_back(k);
+    }
+  }
+  return detail::to_image(cores);
 }
 
 }  // namespace retarget

@@ -25,4 +25,11 @@ struct ObjectParts {
 void join_objects(const Image& found, const std::vector<float>& found_strength, Image& labels,
                   std::vector<float>& strength, ObjectParts* parts = nullptr);
 
+// Parts found inside the objects (`found`: u16 labels 1..n with their n strengths, such as the
+// cores of distinct objects) become parts of the object (`labels`) they share most pixels with;
+// where they overlap an earlier part they take its pixels, so that the plan can keep either the
+// earlier part whole or, when that is too large, the smaller part inside it.
+void add_parts(const Image& found, const std::vector<float>& found_strength, const Image& labels,
+               ObjectParts& parts);
+
 }  // namespace retarget::detail

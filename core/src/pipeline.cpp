@@ -258,6 +258,12 @@ void add_distinct_objects(const Image& map, const PipelineOptions& options, Imag
   distinct_objects(map, options.distinct_objects, &relative, &found);
   for (float& r : relative) r *= options.objects.min_saliency * 0.999f;
   detail::join_objects(found, relative, labels, strength, &parts);
+  // An object's cores are kept when the object is too large to be (each as strong as its object).
+  std::vector<int> core_object;
+  const Image cores = distinct_cores(map, found, options.distinct_objects, &core_object);
+  std::vector<float> core_strength;
+  for (int k : core_object) core_strength.push_back(relative[static_cast<std::size_t>(k) - 1]);
+  detail::add_parts(cores, core_strength, labels, parts);
 }
 
 void add_thin_structures(const Image& photo, const Image& tmask, const PipelineOptions& options,

@@ -7,11 +7,13 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <opencv2/imgproc.hpp>
 #include <stop_token>
 #include <string>
 #include <tuple>
 #include <vector>
 
+#include "cv_bridge.hpp"
 #include "retarget/distinctness.hpp"
 #include "retarget/error.hpp"
 #include "retarget/io.hpp"
@@ -220,4 +222,76 @@ TEST(Distinctness, ObjectsLeaveTheRestOfThePhotoAShare) {
   EXPECT_EQ(static_cast<int>(covered(rigid, left) >= 0.95) + static_cast<int>(covered(rigid, right) >= 0.95),
             1)
       << "left " << covered(rigid, left) << ", right " << covered(rigid, right);
+}
+
+// A shaded ball with two seams (as on a tennis ball) and a highlight, drawn into an RGB u8 photo
+// in the colours given; returns its mask.
+Image draw_ball(Image& photo, int cx, int cy, int r) {
+  Image mask(photo.width(), photo.height(), 1, SampleType::u8);
+  cv::Mat p = retarget::detail::as_mat(photo), m = retarget::detail::as_mat(mask);
+  cv::Mat ball = p.clone();  // drawn whole, then copied inside the ball's outline
+  cv::circle(m, {cx, cy}, r, 255, -1, cv::LINE_8);
+  cv::circle(ball, {cx, cy}, r, cv::Scalar(185, 9, 131), -1, cv::LINE_8);
+  cv::circle(ball, {cx - r / 6, cy - r / 6}, static_cast<int>(r * 0.8), cv::Scalar(247, 12, 175), -1,
+             cv::LINE_8);
+  for (const auto& [sx, a0] : {std::pair{cx + r, 90}, std::pair{cx - r, 270}})
+    cv::ellipse(ball, {sx, cy}, {static_cast<int>(r * 0.6), static_cast<int>(r * 1.1)}, 0, a0, a0 + 180,
+                cv::Scalar(188, 229, 89), std::max(1, r / 5), cv::LINE_8);
+  cv::circle(ball, {cx - r * 2 / 5, cy - r * 2 / 5}, std::max(1, r / 5), cv::Scalar(245, 245, 245), -1,
+             cv::LINE_8);
+  ball.copyTo(p, m);
+  return mask;
+}
+
+// A ball touching the coffee's saucer rim is one distinct candidate with the rim; its core, the
+// most distinct part of that object, is the ball alone.
+TEST(Distinctness, AnObjectsCoreIsItsMostDistinctPart) {
+  Image photo = retarget::test::sample_at_width("coffee.jpg", 500).pixels;
+  const int h = photo.height();
+  const Image disc = draw_ball(photo, 77, 268, 11);
+  const Image map = retarget::patch_distinctness(photo);
+  std::vector<float> strength;
+  Image labels;
+  retarget::distinct_objects(map, {}, &strength, &labels);
+  std::vector<int> core_object;
+  const Image cores = retarget::distinct_cores(map, labels, {}, &core_object);
+  ASSERT_EQ(cores.type(), SampleType::u16);
+  ASSERT_EQ(cores.width(), photo.width());
+  const int on = labels.row<std::uint16_t>(268)[77];
+  const int core = cores.row<std::uint16_t>(268)[77];
+  ASSERT_GT(on, 0) << "the ball is a distinct object";
+  ASSERT_GT(core, 0) << "the ball is a core of it";
+  ASSERT_LE(static_cast<std::size_t>(core), core_object.size());
+  EXPECT_EQ(core_object[static_cast<std::size_t>(core - 1)], on);
+  long in_core = 0, in_object = 0, disc_in_core = 0, disc_area = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < photo.width(); ++x) {
+      const bool d = disc.row<std::uint8_t>(y)[x] != 0;
+      in_core += cores.row<std::uint16_t>(y)[x] == core;
+      in_object += labels.row<std::uint16_t>(y)[x] == on;
+      disc_area += d;
+      disc_in_core += d && cores.row<std::uint16_t>(y)[x] == core;
+    }
+  EXPECT_GE(static_cast<double>(disc_in_core) / disc_area, 0.95);
+  EXPECT_LT(in_core, in_object / 2) << "the object took in the rim; its core did not";
+  EXPECT_LT(in_core, 3 * disc_area);
+
+  EXPECT_THROW(retarget::distinct_cores(map, Image(8, 8, 1, SampleType::u16)), Error);
+  EXPECT_THROW(retarget::distinct_cores(map, Image(map.width(), h, 1, SampleType::u8)), Error);
+  retarget::DistinctObjectOptions bad;
+  bad.core_fraction = 1.5f;
+  EXPECT_THROW(retarget::distinct_cores(map, labels, bad), Error);
+}
+
+// The same ball through the pipeline at half the width: the saucer rim it touches is too wide to
+// keep, but the ball, its core, is kept rigid and moved pixel for pixel.
+TEST(Distinctness, ACoreIsKeptWhenItsObjectIsTooLarge) {
+  Image pixels = retarget::test::sample_at_width("coffee.jpg", 500).pixels;
+  const int w = pixels.width(), h = pixels.height();
+  const Image disc = draw_ball(pixels, 77, 268, 11);
+  const auto k = retarget::test::through_pipeline(pixels, disc, retarget::ResizeMethod::synthesis, w / 2, h);
+  ASSERT_TRUE(k.complete);
+  EXPECT_GE(k.as_object, 0.95);
+  EXPECT_GE(k.as_rigid, 0.95) << "the ball was squeezed with the rim";
+  EXPECT_EQ(k.moved, "");
 }

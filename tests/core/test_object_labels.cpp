@@ -71,3 +71,27 @@ TEST(ObjectLabels, WhatJoinsAnObjectIsKeptAsAPartOfIt) {
   EXPECT_EQ(strength.size(), 2u) << "the one apart is an object of its own";
   EXPECT_EQ(count_label(labels, 1), 50 * 40 + 5 * 10);
 }
+
+TEST(ObjectLabels, PartsInsideObjectsTakeTheirPixelsFromEarlierParts) {
+  Image labels(100, 60, 1, SampleType::u16);
+  fill_box(labels, 10, 10, 50, 50, 1);
+  fill_box(labels, 60, 10, 90, 40, 2);
+  retarget::detail::ObjectParts parts;
+  parts.labels = Image(100, 60, 1, SampleType::u16);
+  fill_box(parts.labels, 10, 10, 40, 40, 1);  // an earlier part of object 1
+  parts.object = {1};
+  parts.strength = {0.5f};
+  Image found(100, 60, 1, SampleType::u16);
+  fill_box(found, 20, 20, 30, 30, 1);  // inside that part: takes its pixels
+  fill_box(found, 55, 20, 70, 30, 2);  // mostly on object 2
+  fill_box(found, 0, 55, 10, 60, 3);   // on no object: no part
+  retarget::detail::add_parts(found, {0.4f, 0.3f, 0.2f}, labels, parts);
+  ASSERT_EQ(parts.object, (std::vector<int>{1, 1, 2}));
+  EXPECT_EQ(parts.strength, (std::vector<float>{0.5f, 0.4f, 0.3f}));
+  EXPECT_EQ(count_label(parts.labels, 1), 30 * 30 - 10 * 10);
+  EXPECT_EQ(count_label(parts.labels, 2), 10 * 10);
+  EXPECT_EQ(count_label(parts.labels, 3), 15 * 10);
+  EXPECT_EQ(count_label(parts.labels, 4), 0);
+  EXPECT_THROW(retarget::detail::add_parts(Image(8, 8, 1, SampleType::u16), {0.1f}, labels, parts),
+               retarget::Error);
+}

@@ -50,6 +50,11 @@ struct DistinctObjectOptions {
   float min_area = 0.001f;  // fractions of the photo's area
   float max_area = 0.1f;
   float margin = 0.006f;  // growth of each object's mask, fraction of the longer side (at least 1 px)
+  // An object's cores (distinct_cores): its connected parts at least `core_fraction` of its peak
+  // distinctness, each at most `max_core_share` of the object (else the core is the object) and
+  // at least a quarter of min_area.
+  float core_fraction = 0.6f;
+  float max_core_share = 0.8f;
 };
 
 // The distinct objects of a distinctness map (1-channel f32, from patch_distinctness) as a u8 mask
@@ -59,5 +64,14 @@ struct DistinctObjectOptions {
 // objects. Throws Error(usage) for a map that is not 1-channel f32 or options out of range.
 Image distinct_objects(const Image& distinctness, const DistinctObjectOptions& options = {},
                        std::vector<float>* strength = nullptr, Image* labels = nullptr);
+
+// The cores of the objects `labels` (u16, as distinct_objects gives them) of a distinctness map:
+// where an object's candidate region also took in a neighbour (a disc touching a coin, a pole
+// standing in the sun's glare), its most distinct parts are the thing itself. Returns u16 labels
+// of the map's size (0 = none, k = the k-th core, grown by the margin as the objects are), with
+// the label of the object each core lies in in `core_object`. Throws Error(usage) for a map that
+// is not 1-channel f32, labels that are not u16 of its size, or options out of range.
+Image distinct_cores(const Image& distinctness, const Image& labels,
+                     const DistinctObjectOptions& options = {}, std::vector<int>* core_object = nullptr);
 
 }  // namespace retarget
