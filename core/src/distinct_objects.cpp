@@ -57,12 +57,43 @@ Image distinct_objects(const Image& map, const DistinctObjectOptions& o, std::ve
   const cv::Mat candidates = (d >= o.candidate_ratio * typical) & (d >= o.min_distance);
   cv::Mat labels, stats, centroids;
   const int n = cv::connectedComponentsWithStats(candidates, labels, stats, centroids, 8, CV_32S);
+  struct Region {
+    int label, area;
+    cv::Rect box;
+  };
+  std::vector<Region> regions;
+  for (int i = 1; i < n; ++i)
+    regions.push_back({i, stats.at<int>(i, cv::CC_STAT_AREA), detail::component_box(stats, i)});
+  // A candidate too large to be an object, or one running across the photo, may hold an object
+  // that touches a larger distinct region (a ladybug on a bowl's rim): where one of its parts at
+  // core_fraction of its peak is object-sized, that part is a candidate in its place. Several
+  // such parts are the texels of a texture standing out from a plain host (leaves against the
+  // sky), not an object.
+  int next = n;
+  for (std::size_t r = 0, end = regions.size(); r < end; ++r) {
+    const Region big = regions[r];
+    if (big.area <= o.max_area * image_area && !detail::spans_image(big.box, d.size())) continue;
+    const cv::Mat mine = labels(big.box) == big.label;
+    double peak = 0.0;
+    cv::minMaxLoc(d(big.box), nullptr, &peak, nullptr, nullptr, mine);
+    cv::Mat parts, part_stats, part_centroids;
+    const int m = cv::connectedComponentsWithStats(mine & (d(big.box) >= o.core_fraction * peak), parts,
+                                                   part_stats, part_centroids, 8, CV_32S);
+    cv::Mat in_box = labels(big.box);
+    in_box.setTo(0, mine);
+    int sized = 0;
+    for (int j = 1; j < m; ++j) sized += part_stats.at<int>(j, cv::CC_STAT_AREA) >= o.min_area * image_area;
+    if (sized != 1) continue;
+    for (int j = 1; j < m; ++j) {
+      in_box.setTo(next, parts == j);
+      regions.push_back({next++, part_stats.at<int>(j, cv::CC_STAT_AREA),
+                         detail::component_box(part_stats, j) + big.box.tl()});
+    }
+  }
   std::vector<Candidate> kept;
   double strongest = 0.0;
-  for (int i = 1; i < n; ++i) {
-    const int area = stats.at<int>(i, cv::CC_STAT_AREA);
+  for (const auto& [i, area, box] : regions) {
     if (area < o.min_area * image_area || area > o.max_area * image_area) continue;
-    const cv::Rect box = detail::component_box(stats, i);
     if (detail::spans_image(box, d.size())) continue;
     double peak = 0.0;
     cv::minMaxLoc(d(box), nullptr, &peak, nullptr, nullptr, labels(box) == i);

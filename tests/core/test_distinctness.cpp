@@ -295,3 +295,39 @@ TEST(Distinctness, ACoreIsKeptWhenItsObjectIsTooLarge) {
   EXPECT_GE(k.as_rigid, 0.95) << "the ball was squeezed with the rim";
   EXPECT_EQ(k.moved, "");
 }
+
+// The coffee photo laid on grass is distinct as a whole, but too large to be an object; a ball on
+// its cup is the one object-sized part of it that stands out, and is found. Without the split
+// (core_fraction 1) it is lost in the picture. Through the pipeline it is kept rigid and moved
+// pixel for pixel.
+TEST(Distinctness, AnObjectIsFoundInsideATooLargeDistinctRegion) {
+  Image photo = grass(500);
+  retarget::test::paste(photo, retarget::test::sample_at_width("coffee.jpg", 250).pixels, 125, 60);
+  const int w = photo.width(), h = photo.height();
+  const Image ball = draw_ball(photo, 244, 184, 11);
+  const Image map = retarget::patch_distinctness(photo);
+  const auto object_at_ball = [&](const retarget::DistinctObjectOptions& o) {
+    Image labels;
+    retarget::distinct_objects(map, o, nullptr, &labels);
+    const int label = labels.row<std::uint16_t>(184)[244];
+    long area = 0, on_ball = 0, ball_area = 0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const bool b = ball.row<std::uint8_t>(y)[x] != 0;
+        const bool l = label && labels.row<std::uint16_t>(y)[x] == label;
+        area += l, ball_area += b, on_ball += b && l;
+      }
+    return std::pair{static_cast<double>(on_ball) / ball_area, static_cast<double>(area) / ball_area};
+  };
+  const auto [covered_ball, relative_area] = object_at_ball({});
+  EXPECT_GE(covered_ball, 0.95);
+  EXPECT_LT(relative_area, 4.0) << "the object is the ball, not the picture around it";
+  retarget::DistinctObjectOptions unsplit;
+  unsplit.core_fraction = 1.0f;
+  EXPECT_LT(object_at_ball(unsplit).first, 0.5);
+
+  const auto k = retarget::test::through_pipeline(photo, ball, retarget::ResizeMethod::synthesis, w / 2, h);
+  ASSERT_TRUE(k.complete);
+  EXPECT_GE(k.as_rigid, 0.95);
+  EXPECT_EQ(k.moved, "");
+}

@@ -50,6 +50,8 @@ struct DistinctObjectOptions {
   float min_area = 0.001f;  // fractions of the photo's area
   float max_area = 0.1f;
   float margin = 0.006f;  // growth of each object's mask, fraction of the longer side (at least 1 px)
+  // A candidate larger than max_area or running across the photo is split at `core_fraction` of
+  // its peak: when exactly one of its parts is at least min_area, that part is a candidate.
   // An object's cores (distinct_cores): its connected parts at least `core_fraction` of its peak
   // distinctness, each at most `max_core_share` of the object (else the core is the object) and
   // at least a quarter of min_area.
@@ -61,7 +63,9 @@ struct DistinctObjectOptions {
 // (255 = object) of the map's size, with each object's peak distinctness relative to the most
 // distinct candidate's (in (0,1]) in `strength` and the objects' labels (u16, 0 = none, k = the
 // k-th object) in `labels` when given. Candidates touching two opposite borders are scenery, not
-// objects. Throws Error(usage) for a map that is not 1-channel f32 or options out of range.
+// objects, and neither are candidates larger than max_area; but a single object-sized part of
+// one that stands out at core_fraction of its peak is (a ladybug on the rim of a bowl). Throws Error(usage)
+// for a map that is not 1-channel f32 or options out of range.
 Image distinct_objects(const Image& distinctness, const DistinctObjectOptions& options = {},
                        std::vector<float>* strength = nullptr, Image* labels = nullptr);
 
