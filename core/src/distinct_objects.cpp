@@ -98,7 +98,9 @@ Image distinct_objects(const Image& map, const DistinctObjectOptions& o, std::ve
     double peak = 0.0;
     cv::minMaxLoc(d(box), nullptr, &peak, nullptr, nullptr, labels(box) == i);
     peak /= typical;
-    strongest = std::max(strongest, peak);
+    // The photo's most distinct candidate sets the bar; the parts split off a larger region (a
+    // glare's centre, say) do not raise it for the rest.
+    if (i < n) strongest = std::max(strongest, peak);
     if (peak < o.min_peak_ratio) continue;
     // Distinctness against a ring around the candidate.
     const detail::BlobRing br =
@@ -119,7 +121,8 @@ Image distinct_objects(const Image& map, const DistinctObjectOptions& o, std::ve
     cv::dilate(labels(box) == c.label, grown, detail::disc(grow));
     result(box).setTo(255, grown);
     labels_all(box).setTo(count, grown);
-    if (strength) strength->push_back(static_cast<float>(c.peak / strongest));
+    if (strength)
+      strength->push_back(strongest > 0.0 ? static_cast<float>(std::min(1.0, c.peak / strongest)) : 1.0f);
   }
   if (labels_out) *labels_out = detail::to_image(labels_all);
   return out;
