@@ -85,9 +85,14 @@ Image distinct_objects(const Image& map, const DistinctObjectOptions& o, std::ve
     for (int j = 1; j < m; ++j) sized += part_stats.at<int>(j, cv::CC_STAT_AREA) >= o.min_area * image_area;
     if (sized != 1) continue;
     for (int j = 1; j < m; ++j) {
-      in_box.setTo(next, parts == j);
-      regions.push_back({next++, part_stats.at<int>(j, cv::CC_STAT_AREA),
-                         detail::component_box(part_stats, j) + big.box.tl()});
+      // The part reaches back into the region by a quarter of its size: its fainter rim.
+      const cv::Rect part_box = detail::component_box(part_stats, j);
+      const int reach = std::max(1, std::min(part_box.width, part_box.height) / 4);
+      cv::Mat part;
+      cv::dilate(parts == j, part, detail::disc(reach));
+      part &= mine & (in_box == 0);
+      in_box.setTo(next, part);
+      regions.push_back({next++, cv::countNonZero(part), cv::boundingRect(part) + big.box.tl()});
     }
   }
   std::vector<Candidate> kept;

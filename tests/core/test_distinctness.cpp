@@ -298,14 +298,21 @@ TEST(Distinctness, ACoreIsKeptWhenItsObjectIsTooLarge) {
 
 // The coffee photo laid on grass is distinct as a whole, but too large to be an object; a ball on
 // its cup is the one object-sized part of it that stands out, and is found. Without the split
-// (core_fraction 1) it is lost in the picture. Through the pipeline it is kept rigid and moved
-// pixel for pixel.
+// (core_fraction 1) it is lost in the picture. The ball, more distinct than anything else, does
+// not raise the bar for a fainter grey disc on the grass. Through the pipeline the ball is kept
+// rigid and moved pixel for pixel.
 TEST(Distinctness, AnObjectIsFoundInsideATooLargeDistinctRegion) {
   Image photo = grass(500);
   retarget::test::paste(photo, retarget::test::sample_at_width("coffee.jpg", 250).pixels, 125, 60);
   const int w = photo.width(), h = photo.height();
   const Image ball = draw_ball(photo, 244, 184, 11);
+  cv::Mat pixels = retarget::detail::as_mat(photo);
+  cv::circle(pixels, {70, 420}, 16, cv::Scalar(60, 60, 60), -1);
+  cv::circle(pixels, {70, 420}, 8, cv::Scalar(195, 195, 195), -1);
   const Image map = retarget::patch_distinctness(photo);
+  Image labels;
+  retarget::distinct_objects(map, {}, nullptr, &labels);
+  EXPECT_GT(labels.row<std::uint16_t>(420)[70], 0) << "the grey disc on the grass";
   const auto object_at_ball = [&](const retarget::DistinctObjectOptions& o) {
     Image labels;
     retarget::distinct_objects(map, o, nullptr, &labels);
