@@ -169,10 +169,14 @@ std::vector<cv::Rect> label_boxes(const Image& labels, std::size_t n) {
 // Objects are kept rigid only while the rest of the photo keeps at least this share of its width
 // (height) when it shrinks; protected pixels need only fit.
 constexpr double kObjectsLeaveRest = 0.3;
+// Beside a salient object too large to keep (in its rows when the width shrinks, its columns when
+// the height does), the rest must keep this share: what is kept rigid there pushes the squeeze
+// onto that subject (a motorbike's wheels kept whole crush its rider).
+constexpr double kBesideSubjectRest = 0.4;
 
 // What the plan keeps rigid: every protected pixel (significance exactly 1), which must fit, and
-// as many of the objects as fit with them, the most salient first; an object too large to keep
-// gives way to the parts found on it. `whole` receives the
+// as many of the objects as fit with them, the most salient first (beside a subject too large to
+// keep, fewer); an object too large to keep gives way to the parts found on it. `whole` receives the
 // protected pixels and every object: what no seam or crop may cut.
 Image rigid_pieces(const Image& significance, const Image& object_labels, const std::vector<float>& strength,
                    const Image& part_labels, const std::vector<int>& part_object,
@@ -211,12 +215,21 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
   const std::vector<cv::Rect> part_boxes =
       part_labels.empty() ? std::vector<cv::Rect>() : label_boxes(part_labels, part_object.size());
   const cv::Mat labels = detail::as_mat(object_labels);
+  std::vector<cv::Rect> subjects_let_go;
+  const auto beside_a_subject = [&](const cv::Rect& box) {
+    for (const cv::Rect& s : subjects_let_go)
+      if ((tw < w && box.y < s.br().y && s.y < box.br().y) ||
+          (th < h && box.x < s.br().x && s.x < box.br().x))
+        return true;
+    return false;
+  };
   // Keeps `object` (a mask of the photo's `box`) rigid when it fits beside what is kept already.
   const auto keep_if_fits = [&](const cv::Rect& box, const cv::Mat& object) {
     std::vector<Piece> with = pieces;
     for (Piece p : pieces_of(object))
       with.push_back({p.x0 + box.x, p.x1 + box.x, p.y0 + box.y, p.y1 + box.y});
-    if (!pieces_fit(with, m, w, h, tw, th, kObjectsLeaveRest)) return false;
+    const double rest = beside_a_subject(box) ? kBesideSubjectRest : kObjectsLeaveRest;
+    if (!pieces_fit(with, m, w, h, tw, th, rest)) return false;
     pieces = std::move(with);
     r(box).setTo(255, object);
     return true;
@@ -228,7 +241,9 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
     const cv::Rect box = detail::grown_box(b, 1, labels.size());
     const cv::Mat object = labels(box) == i + 1;
     wm(box).setTo(255, object);
-    let_go[static_cast<std::size_t>(i) + 1] = !keep_if_fits(box, object);
+    const bool kept = keep_if_fits(box, object);
+    let_go[static_cast<std::size_t>(i) + 1] = !kept;
+    if (!kept && strength[i] >= salient_strength) subjects_let_go.push_back(b);
   }
   // What was found on an object too large to keep is kept in its place, after every object that
   // fits, the strongest first.

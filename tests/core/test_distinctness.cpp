@@ -338,3 +338,43 @@ TEST(Distinctness, AnObjectIsFoundInsideATooLargeDistinctRegion) {
   EXPECT_GE(k.as_rigid, 0.95);
   EXPECT_EQ(k.moved, "");
 }
+
+// The coffee's cup, the photo's subject, is too wide to keep at half the width. Two balls on the
+// table beside it, in its rows, would both fit the share the rest keeps elsewhere, but kept rigid
+// both they would push the squeeze onto the cup: beside it the rest keeps 40% of its width, so
+// one ball is kept and the cup keeps 40% of its width or more.
+TEST(Distinctness, ObjectsBesideATooLargeSubjectLeaveItAShare) {
+  Image pixels = retarget::test::sample_at_width("coffee.jpg", 500).pixels;
+  const int w = pixels.width(), h = pixels.height();
+  const Image left = draw_ball(pixels, 45, h * 35 / 100, 20);
+  const Image right = draw_ball(pixels, 455, h * 40 / 100, 20);
+  retarget::Photo photo;
+  photo.pixels = pixels;
+  retarget::Pipeline p(photo);
+  p.set_method(retarget::ResizeMethod::multiop);
+  p.set_target(w / 2, h);
+  p.run({});
+  const retarget::PipelineResults& r = p.results();
+  ASSERT_TRUE(r.objects && r.rigid && r.plan);
+  ASSERT_GE(covered(*r.objects, left), 0.95);
+  ASSERT_GE(covered(*r.objects, right), 0.95);
+  EXPECT_EQ(
+      static_cast<int>(covered(*r.rigid, left) >= 0.95) + static_cast<int>(covered(*r.rigid, right) >= 0.95),
+      1)
+      << "left " << covered(*r.rigid, left) << ", right " << covered(*r.rigid, right);
+  // The cup: the detected object under its centre, and its width in the result row by row.
+  Image cup(w, h, 1, SampleType::u8);
+  cv::Mat objects = retarget::detail::as_mat(*r.objects), component;
+  cv::connectedComponents(objects, component, 8, CV_32S);
+  const int cup_label = component.at<int>(h / 3, w / 2);
+  ASSERT_GT(cup_label, 0) << "the cup is an object";
+  retarget::detail::as_mat(cup).setTo(255, component == cup_label);
+  ASSERT_LT(covered(*r.rigid, cup), 0.5) << "the cup is too large to keep";
+  const Image moved = retarget::apply_plan(*r.plan, cup, Resample::nearest);
+  long before = 0, after = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) before += cup.row<std::uint8_t>(y)[x] != 0;
+  for (int y = 0; y < moved.height(); ++y)
+    for (int x = 0; x < moved.width(); ++x) after += moved.row<std::uint8_t>(y)[x] != 0;
+  EXPECT_GE(static_cast<double>(after) / before, 0.4) << "the cup was squeezed beside the discs";
+}
