@@ -3,7 +3,9 @@
 // their surroundings; and the cores of those objects, their most distinct parts.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "components.hpp"
 #include "cv_bridge.hpp"
@@ -145,15 +147,22 @@ Image distinct_cores(const Image& map, const Image& labels, const DistinctObject
   const int grow = std::max(1, static_cast<int>(std::lround(o.margin * std::max(w, h))));
   cv::Mat cores = cv::Mat::zeros(h, w, CV_16U);
   if (core_object) core_object->clear();
-  double top = 0.0;
-  cv::minMaxLoc(objects, nullptr, &top);
+  // Each object's bounding box in one scan; then each object is looked at inside its box only.
+  std::vector<cv::Rect> boxes;
+  for (int y = 0; y < h; ++y) {
+    const std::uint16_t* l = objects.ptr<std::uint16_t>(y);
+    for (int x = 0; x < w; ++x) {
+      if (!l[x]) continue;
+      if (l[x] > boxes.size()) boxes.resize(l[x]);
+      boxes[l[x] - 1u] |= cv::Rect(x, y, 1, 1);
+    }
+  }
   int count = 0;
-  for (int k = 1; k <= static_cast<int>(top) && count < 65535; ++k) {
-    const cv::Mat whole = objects == k;
-    const int area = cv::countNonZero(whole);
-    if (area == 0) continue;
-    const cv::Rect box = cv::boundingRect(whole);
-    const cv::Mat object = whole(box);
+  for (int k = 1; k <= static_cast<int>(boxes.size()) && count < 65535; ++k) {
+    const cv::Rect box = boxes[static_cast<std::size_t>(k) - 1];
+    if (box.empty()) continue;
+    const cv::Mat object = objects(box) == k;
+    const int area = cv::countNonZero(object);
     double peak = 0.0;
     cv::minMaxLoc(d(box), nullptr, &peak, nullptr, nullptr, object);
     const cv::Mat strong = object & (d(box) >= o.core_fraction * peak);
