@@ -83,22 +83,21 @@ Image distinct_objects(const Image& map, const DistinctObjectOptions& o, std::ve
                                                    part_stats, part_centroids, 8, CV_32S);
     cv::Mat in_box = labels(big.box);
     in_box.setTo(0, mine);
-    int sized = 0;
-    for (int j = 1; j < m; ++j) sized += part_stats.at<int>(j, cv::CC_STAT_AREA) >= o.min_area * image_area;
+    int sized = 0, the_one = 0;
+    for (int j = 1; j < m; ++j)
+      if (part_stats.at<int>(j, cv::CC_STAT_AREA) >= o.min_area * image_area) ++sized, the_one = j;
     if (sized != 1) continue;
-    for (int j = 1; j < m; ++j) {
-      // The part reaches back into the region by a quarter of its size: its fainter rim.
-      const cv::Rect part_box = detail::component_box(part_stats, j);
-      const int reach = std::max(1, std::min(part_box.width, part_box.height) / 4);
-      cv::Mat part;
-      cv::dilate(parts == j, part, detail::disc(reach));
-      part &= mine & (in_box == 0);
-      in_box.setTo(next, part);
-      regions.push_back({next++, cv::countNonZero(part), cv::boundingRect(part) + big.box.tl()});
-    }
+    // The part reaches back into the region by a quarter of its size: its fainter rim.
+    const cv::Rect part_box = detail::component_box(part_stats, the_one);
+    const int reach = std::max(1, std::min(part_box.width, part_box.height) / 4);
+    cv::Mat part;
+    cv::dilate(parts == the_one, part, detail::disc(reach));
+    part &= mine;
+    in_box.setTo(next, part);
+    regions.push_back({next++, cv::countNonZero(part), cv::boundingRect(part) + big.box.tl()});
   }
   std::vector<Candidate> kept;
-  double strongest = 0.0;
+  double strongest = 0.0, strongest_split = 0.0;
   for (const auto& [i, area, box] : regions) {
     if (area < o.min_area * image_area || area > o.max_area * image_area) continue;
     if (detail::spans_image(box, d.size())) continue;
@@ -107,7 +106,10 @@ Image distinct_objects(const Image& map, const DistinctObjectOptions& o, std::ve
     peak /= typical;
     // The photo's most distinct candidate sets the bar; the parts split off a larger region (a
     // glare's centre, say) do not raise it for the rest.
-    if (i < n) strongest = std::max(strongest, peak);
+    if (i < n)
+      strongest = std::max(strongest, peak);
+    else
+      strongest_split = std::max(strongest_split, peak);
     if (peak < o.min_peak_ratio) continue;
     // Distinctness against a ring around the candidate.
     const detail::BlobRing br =
@@ -117,6 +119,7 @@ Image distinct_objects(const Image& map, const DistinctObjectOptions& o, std::ve
     kept.push_back({i, peak, box});
   }
 
+  if (strongest == 0.0) strongest = strongest_split;  // only split-off parts: the strongest of them
   const int grow = std::max(1, static_cast<int>(std::lround(o.margin * std::max(w, h))));
   int count = 0;
   for (const Candidate& c : kept) {

@@ -26,9 +26,10 @@ void join_objects(const Image& found, const std::vector<float>& found_strength, 
                   std::vector<float>& strength, ObjectParts* parts = nullptr);
 
 // Parts found inside the objects (`found`: u16 labels 1..n with their n strengths, such as the
-// cores of distinct objects) become parts of the object (`labels`) they share most pixels with;
-// where they overlap an earlier part they take its pixels, so that the plan can keep either the
-// earlier part whole or, when that is too large, the smaller part inside it.
+// cores of distinct objects) become parts of the object (`labels`) they share most pixels with.
+// Where they overlap an earlier part they take its pixels; give them a higher strength than that
+// part so that the plan places them first: the smaller part inside is kept when it fits, and the
+// rest of the earlier part beside it when that fits too.
 void add_parts(const Image& found, const std::vector<float>& found_strength, const Image& labels,
                ObjectParts& parts);
 

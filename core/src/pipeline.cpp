@@ -169,9 +169,9 @@ std::vector<cv::Rect> label_boxes(const Image& labels, std::size_t n) {
 // Objects are kept rigid only while the rest of the photo keeps at least this share of its width
 // (height) when it shrinks; protected pixels need only fit.
 constexpr double kObjectsLeaveRest = 0.3;
-// Beside a salient object too large to keep (in its rows when the width shrinks, its columns when
-// the height does), the rest must keep this share: what is kept rigid there pushes the squeeze
-// onto that subject (a motorbike's wheels kept whole crush its rider).
+// In the rows of a salient object too large to keep (its columns when the height shrinks), beside
+// it or on it, the rest must keep this share: what is kept rigid there pushes the squeeze onto
+// that subject (a motorbike's wheels kept whole crush its rider).
 constexpr double kBesideSubjectRest = 0.4;
 
 // What the plan keeps rigid: every protected pixel (significance exactly 1), which must fit, and
@@ -273,11 +273,12 @@ void add_distinct_objects(const Image& map, const PipelineOptions& options, Imag
   distinct_objects(map, options.distinct_objects, &relative, &found);
   for (float& r : relative) r *= options.objects.min_saliency * 0.999f;
   detail::join_objects(found, relative, labels, strength, &parts);
-  // An object's cores are kept when the object is too large to be (each as strong as its object).
+  // An object's cores are kept when the object is too large to be; each is placed before any
+  // earlier part it lies in (a little stronger than its object, still below the salient ones).
   std::vector<int> core_object;
   const Image cores = distinct_cores(map, found, options.distinct_objects, &core_object);
   std::vector<float> core_strength;
-  for (int k : core_object) core_strength.push_back(relative[static_cast<std::size_t>(k) - 1]);
+  for (int k : core_object) core_strength.push_back(relative[static_cast<std::size_t>(k) - 1] * 1.0005f);
   detail::add_parts(cores, core_strength, labels, parts);
 }
 

@@ -281,6 +281,9 @@ TEST(Distinctness, AnObjectsCoreIsItsMostDistinctPart) {
   retarget::DistinctObjectOptions bad;
   bad.core_fraction = 1.5f;
   EXPECT_THROW(retarget::distinct_cores(map, labels, bad), Error);
+  retarget::DistinctObjectOptions bad_share;
+  bad_share.max_core_share = -0.1f;
+  EXPECT_THROW(retarget::distinct_cores(map, labels, bad_share), Error);
 }
 
 // The same ball through the pipeline at half the width: the saucer rim it touches is too wide to

@@ -83,14 +83,14 @@ TEST(ObjectLabels, PartsInsideObjectsTakeTheirPixelsFromEarlierParts) {
   parts.strength = {0.5f};
   Image found(100, 60, 1, SampleType::u16);
   fill_box(found, 20, 20, 30, 30, 1);  // inside that part: takes its pixels
-  fill_box(found, 55, 20, 70, 30, 2);  // mostly on object 2
+  fill_box(found, 45, 20, 70, 30, 2);  // on both objects, more on object 2
   fill_box(found, 0, 55, 10, 60, 3);   // on no object: no part
   retarget::detail::add_parts(found, {0.4f, 0.3f, 0.2f}, labels, parts);
   ASSERT_EQ(parts.object, (std::vector<int>{1, 1, 2}));
   EXPECT_EQ(parts.strength, (std::vector<float>{0.5f, 0.4f, 0.3f}));
   EXPECT_EQ(count_label(parts.labels, 1), 30 * 30 - 10 * 10);
   EXPECT_EQ(count_label(parts.labels, 2), 10 * 10);
-  EXPECT_EQ(count_label(parts.labels, 3), 15 * 10);
+  EXPECT_EQ(count_label(parts.labels, 3), 25 * 10);
   EXPECT_EQ(count_label(parts.labels, 4), 0);
   EXPECT_THROW(retarget::detail::add_parts(Image(8, 8, 1, SampleType::u16), {0.1f}, labels, parts),
                retarget::Error);

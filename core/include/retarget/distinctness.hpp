@@ -61,7 +61,8 @@ struct DistinctObjectOptions {
 
 // The distinct objects of a distinctness map (1-channel f32, from patch_distinctness) as a u8 mask
 // (255 = object) of the map's size, with each object's peak distinctness relative to the most
-// distinct candidate's (in (0,1]) in `strength` and the objects' labels (u16, 0 = none, k = the
+// distinct candidate's, at most 1, in `strength` (a part split off a larger region sets that bar
+// only when no other candidate does) and the objects' labels (u16, 0 = none, k = the
 // k-th object) in `labels` when given. Candidates touching two opposite borders are scenery, not
 // objects, and neither are candidates larger than max_area; but a single object-sized part of
 // one that stands out at core_fraction of its peak is (a ladybug on the rim of a bowl). Throws Error(usage)
