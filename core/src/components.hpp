@@ -3,9 +3,12 @@
 // detectors ask whether a blob stands out from its surroundings.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <utility>
+#include <vector>
 
 namespace retarget::detail {
 
@@ -52,6 +55,18 @@ inline std::pair<double, double> blob_and_ring_means(const cv::Mat& values, cons
   const double inside = cv::mean(values(r.around), r.blob)[0];
   const double outside = cv::countNonZero(r.ring) ? cv::mean(values(r.around), r.ring)[0] : 0.0;
   return {inside, outside};
+}
+
+// The bounding box of each label 1..n of a CV_16U label image, in one scan (empty where a label
+// does not occur; labels above n are ignored).
+inline std::vector<cv::Rect> label_boxes(const cv::Mat& labels, std::size_t n) {
+  std::vector<cv::Rect> boxes(n);
+  for (int y = 0; y < labels.rows; ++y) {
+    const std::uint16_t* l = labels.ptr<std::uint16_t>(y);
+    for (int x = 0; x < labels.cols; ++x)
+      if (l[x] && static_cast<std::size_t>(l[x]) <= n) boxes[l[x] - 1u] |= cv::Rect(x, y, 1, 1);
+  }
+  return boxes;
 }
 
 }  // namespace retarget::detail

@@ -3,7 +3,6 @@
 // their surroundings; and the cores of those objects, their most distinct parts.
 #include <algorithm>
 #include <cmath>
-#include <cstdint>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
@@ -34,6 +33,11 @@ float median(const cv::Mat& m) {
   auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
   std::nth_element(v.begin(), mid, v.end());
   return *mid;
+}
+
+// The growth of an object's mask in pixels: the margin of the longer side, at least 1.
+int margin_pixels(const DistinctObjectOptions& o, int w, int h) {
+  return std::max(1, static_cast<int>(std::lround(o.margin * std::max(w, h))));
 }
 
 struct Candidate {
@@ -120,7 +124,7 @@ Image distinct_objects(const Image& map, const DistinctObjectOptions& o, std::ve
   }
 
   if (strongest == 0.0) strongest = strongest_split;  // only split-off parts: the strongest of them
-  const int grow = std::max(1, static_cast<int>(std::lround(o.margin * std::max(w, h))));
+  const int grow = margin_pixels(o, w, h);
   int count = 0;
   for (const Candidate& c : kept) {
     if (c.peak < o.min_relative_peak * strongest) continue;
@@ -147,19 +151,13 @@ Image distinct_cores(const Image& map, const Image& labels, const DistinctObject
   const cv::Mat d = detail::as_mat(map), objects = detail::as_mat(labels);
   const int w = d.cols, h = d.rows;
   const double min_core = 0.25 * o.min_area * w * h;
-  const int grow = std::max(1, static_cast<int>(std::lround(o.margin * std::max(w, h))));
+  const int grow = margin_pixels(o, w, h);
   cv::Mat cores = cv::Mat::zeros(h, w, CV_16U);
   if (core_object) core_object->clear();
   // Each object's bounding box in one scan; then each object is looked at inside its box only.
-  std::vector<cv::Rect> boxes;
-  for (int y = 0; y < h; ++y) {
-    const std::uint16_t* l = objects.ptr<std::uint16_t>(y);
-    for (int x = 0; x < w; ++x) {
-      if (!l[x]) continue;
-      if (l[x] > boxes.size()) boxes.resize(l[x]);
-      boxes[l[x] - 1u] |= cv::Rect(x, y, 1, 1);
-    }
-  }
+  double top = 0.0;
+  cv::minMaxLoc(objects, nullptr, &top);
+  const std::vector<cv::Rect> boxes = detail::label_boxes(objects, static_cast<std::size_t>(top));
   int count = 0;
   for (int k = 1; k <= static_cast<int>(boxes.size()) && count < 65535; ++k) {
     const cv::Rect box = boxes[static_cast<std::size_t>(k) - 1];

@@ -155,17 +155,6 @@ std::vector<Piece> pieces_of(const cv::Mat& mask) {
   return pieces;
 }
 
-// The bounding box of each label 1..n in one scan (empty where a label does not occur).
-std::vector<cv::Rect> label_boxes(const Image& labels, std::size_t n) {
-  std::vector<cv::Rect> boxes(n);
-  for (int y = 0; y < labels.height(); ++y) {
-    const std::uint16_t* l = labels.row<std::uint16_t>(y);
-    for (int x = 0; x < labels.width(); ++x)
-      if (l[x] && static_cast<std::size_t>(l[x]) <= n) boxes[l[x] - 1u] |= cv::Rect(x, y, 1, 1);
-  }
-  return boxes;
-}
-
 // Objects are kept rigid only while the rest of the photo keeps at least this share of its width
 // (height) when it shrinks; protected pixels need only fit.
 constexpr double kObjectsLeaveRest = 0.3;
@@ -196,7 +185,7 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
   cv::Mat wm = detail::as_mat(whole);
   // Each object is looked at inside its bounding box, grown by the pixel pieces_of adds: one scan
   // of the labels instead of one per object.
-  const std::vector<cv::Rect> boxes = label_boxes(object_labels, strength.size());
+  const std::vector<cv::Rect> boxes = detail::label_boxes(detail::as_mat(object_labels), strength.size());
   // The salient objects first, the most salient first; then, so that as many as can be are kept,
   // the others by the share of the shrinking axes they take, the narrowest first.
   const auto share_taken = [&](int i) {
@@ -213,7 +202,8 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
     return share_taken(a) < share_taken(b);
   });
   const std::vector<cv::Rect> part_boxes =
-      part_labels.empty() ? std::vector<cv::Rect>() : label_boxes(part_labels, part_object.size());
+      part_labels.empty() ? std::vector<cv::Rect>()
+                          : detail::label_boxes(detail::as_mat(part_labels), part_object.size());
   const cv::Mat labels = detail::as_mat(object_labels);
   std::vector<cv::Rect> subjects_let_go;
   const auto beside_a_subject = [&](const cv::Rect& box) {
