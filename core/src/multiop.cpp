@@ -114,10 +114,46 @@ std::vector<Span> kept_columns(const Image& keep) {
   return spans;
 }
 
-// Start of the window of `len` columns that keeps the most significance; among (nearly) equal
-// windows the one nearest the centre, so a uniform image is cropped symmetrically. A window
-// holds the whole kept extent when it can (the crop amounts are limited so that it can).
-int best_window(const Image& sig, int len, double& kept, Span extent = {}) {
+// Where a crop window of the working width may lie: it holds the columns `must` spans (regions it
+// may not leave out), and neither of its edges falls inside a kept region's columns, so a region
+// is either in the window whole or left out whole. cuts[x] (x = 0..w): an edge between columns
+// x - 1 and x would cut a region.
+struct CropRules {
+  Span must;
+  std::vector<bool> cuts;
+
+  bool allows(int x0, int len) const {
+    if (must.end > must.begin && (x0 > must.begin || x0 + len < must.end)) return false;
+    return !cuts[static_cast<std::size_t>(x0)] && !cuts[static_cast<std::size_t>(x0 + len)];
+  }
+  // Whether any window of `len` columns is allowed.
+  bool any(int len) const {
+    const int w = static_cast<int>(cuts.size()) - 1;
+    for (int x0 = 0; x0 + len <= w; ++x0)
+      if (allows(x0, len)) return true;
+    return false;
+  }
+};
+
+// The rules of the regions of `uncut` (u8, may be empty: no rule) of which those of `must` may
+// not be left out; a width of w columns.
+CropRules crop_rules(const Image& uncut, const Image& must, int w) {
+  CropRules r{kept_extent(must), std::vector<bool>(static_cast<std::size_t>(w) + 1, false)};
+  if (uncut.empty()) return r;
+  cv::Mat labels, stats, centroids;
+  const int n =
+      cv::connectedComponentsWithStats(detail::as_mat(uncut) != 0, labels, stats, centroids, 8, CV_32S);
+  for (int i = 1; i < n; ++i) {
+    const int x0 = stats.at<int>(i, cv::CC_STAT_LEFT), x1 = x0 + stats.at<int>(i, cv::CC_STAT_WIDTH);
+    for (int x = x0 + 1; x < x1; ++x) r.cuts[static_cast<std::size_t>(x)] = true;
+  }
+  return r;
+}
+
+// Start of the allowed window of `len` columns that keeps the most significance; among (nearly)
+// equal windows the one nearest the centre, so a uniform image is cropped symmetrically. The crop
+// amounts are limited so that an allowed window exists.
+int best_window(const Image& sig, int len, double& kept, const CropRules& rules) {
   const int w = sig.width();
   std::vector<double> prefix(w + 1, 0.0);
   std::vector<double> column(w, 0.0);
@@ -128,19 +164,18 @@ int best_window(const Image& sig, int len, double& kept, Span extent = {}) {
   for (int x = 0; x < w; ++x) prefix[x + 1] = prefix[x] + column[x];
   const double tolerance = 1e-9 * (prefix[w] + 1.0);
   const double centre = 0.5 * (w - len);
-  int first = 0, last = w - len;
-  if (extent.end > extent.begin && extent.end - extent.begin <= len)
-    first = std::max(0, extent.end - len), last = std::min(last, extent.begin);
-  int best = first;
+  int best = -1;
   double best_mass = -1.0;
-  for (int x0 = first; x0 <= last; ++x0) {
+  for (int x0 = 0; x0 + len <= w; ++x0) {
+    if (!rules.allows(x0, len)) continue;
     const double m = prefix[x0 + len] - prefix[x0];
-    if (m > best_mass + tolerance ||
+    if (best < 0 || m > best_mass + tolerance ||
         (m >= best_mass - tolerance && std::abs(x0 - centre) < std::abs(best - centre))) {
       best = x0;
       best_mass = std::max(m, best_mass);
     }
   }
+  if (best < 0) throw Error(ErrorKind::internal, "best_window: no allowed crop window");
   kept = prefix[best + len] - prefix[best];
   return best;
 }
@@ -165,21 +200,30 @@ struct Work {
   Image labels;  // u8 nearest palette colour per pixel
   Image keep;    // u8 regions the crop must not cut (rigid ones and whole ones), or empty
   Image rigid;   // u8 rigid regions (seams cross whole ones first), or empty
+  Image must;    // u8 regions of keep the crop may not leave out, or empty
 
   int width() const { return sig.width(); }
   Work transposed() const {
     return {retarget::transposed(rgb), retarget::transposed(sig), retarget::transposed(labels),
-            transposed_mask(keep), transposed_mask(rigid)};
+            transposed_mask(keep),     transposed_mask(rigid),    transposed_mask(must)};
   }
   Work cropped(int x0, int len) const {
     const auto crop = [&](const Image& m) { return m.empty() ? Image() : crop_columns(m, x0, len); };
-    return {crop_columns(rgb, x0, len), crop_columns(sig, x0, len), crop_columns(labels, x0, len), crop(keep),
-            crop(rigid)};
+    return {crop_columns(rgb, x0, len),
+            crop_columns(sig, x0, len),
+            crop_columns(labels, x0, len),
+            crop(keep),
+            crop(rigid),
+            crop(must)};
   }
   Work removed(const std::vector<Seam>& seams) const {
     const auto remove = [&](const Image& m) { return m.empty() ? Image() : remove_seams(m, seams); };
-    return {remove_seams(rgb, seams), remove_seams(sig, seams), remove_seams(labels, seams), remove(keep),
-            remove(rigid)};
+    return {remove_seams(rgb, seams),
+            remove_seams(sig, seams),
+            remove_seams(labels, seams),
+            remove(keep),
+            remove(rigid),
+            remove(must)};
   }
   Work inserted(const std::vector<Seam>& source_seams) const {
     const auto insert = [&](const Image& m) {
@@ -187,7 +231,10 @@ struct Work {
     };
     return {insert_seams(rgb, source_seams, Resample::linear),
             insert_seams(sig, source_seams, Resample::linear),
-            insert_seams(labels, source_seams, Resample::nearest), insert(keep), insert(rigid)};
+            insert_seams(labels, source_seams, Resample::nearest),
+            insert(keep),
+            insert(rigid),
+            insert(must)};
   }
 };
 
@@ -286,12 +333,13 @@ struct AxisSearch {
   std::map<int, SeamRun> runs;  // by crop amount
 };
 
-// Amounts of a grid point for a change of `change` pixels (negative: shrink) of a width `w` whose
-// kept regions span `extent`: the crop never cuts into that extent (scaling takes the rest).
-void amounts(GridPoint g, int change, int steps, int w, Span extent, int& crop, int& seams) {
+// Amounts of a grid point for a change of `change` pixels (negative: shrink) of a width `w`: the
+// crop is reduced until a window its rules allow exists (scaling takes the rest).
+void amounts(GridPoint g, int change, int steps, int w, const CropRules& rules, int& crop, int& seams) {
   const int d = std::abs(change);
   crop = change < 0 ? static_cast<int>(std::lround(static_cast<double>(g.crop) * d / steps)) : 0;
-  crop = std::min(crop, w - (extent.end - extent.begin));
+  crop = std::min(crop, w - (rules.must.end - rules.must.begin));
+  while (crop > 0 && !rules.any(w - crop)) --crop;
   seams = std::min(static_cast<int>(std::lround(static_cast<double>(g.seams) * d / steps)), d - crop);
 }
 
@@ -304,14 +352,14 @@ AxisSearch search_axis(const Work& in, int target, const std::vector<GridPoint>&
   const int k = ctx.palette.size();
   const double total = mass(in.sig);
   const double norm = total > 0.0 ? 1.0 / total : 0.0;
-  const Span extent = kept_extent(in.keep);
+  const CropRules rules = crop_rules(in.keep, in.must, w);
 
   std::map<int, int> needed;  // crop amount -> most seams
   std::vector<Evaluated> evaluated;
   for (GridPoint g : points) {
     Evaluated e;
     e.point = g;
-    amounts(g, change, opt.search_steps, w, extent, e.crop, e.seams);
+    amounts(g, change, opt.search_steps, w, rules, e.crop, e.seams);
     needed[e.crop] = std::max(needed[e.crop], e.seams);
     evaluated.push_back(e);
   }
@@ -322,7 +370,7 @@ AxisSearch search_axis(const Work& in, int target, const std::vector<GridPoint>&
   for (const auto& [crop, most] : needed) {
     job.check_cancel();
     double kept = total;
-    const int x0 = crop > 0 ? best_window(in.sig, w - crop, kept, extent) : 0;
+    const int x0 = crop > 0 ? best_window(in.sig, w - crop, kept, rules) : 0;
     const Work window = in.cropped(x0, w - crop);
     const std::vector<double> window_colours = detail::colour_histogram(window.labels, k);
     const double g0 = from + span * group++;
@@ -445,6 +493,7 @@ struct Full {
   Image image, sig;
   Image keep;   // the rigid regions, or empty
   Image whole;  // what the crop must not cut: the rigid and the whole regions, or empty
+  Image must;   // the regions of whole the crop may not leave out, or empty
 };
 
 // Appends the ops of one axis (given as the width of the oriented `cur`) and updates `cur`.
@@ -452,11 +501,11 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOpti
                 std::vector<Op>& ops, const JobControl& job, double from, double to) {
   const int w = cur.sig.width(), change = target - w;
   int crop = 0, seams = 0;
-  const Span extent = kept_extent(cur.whole);
-  amounts(g, change, opt.search_steps, w, extent, crop, seams);
+  const CropRules rules = crop_rules(cur.whole, cur.must, w);
+  amounts(g, change, opt.search_steps, w, rules, crop, seams);
   if (crop > 0) {
     double kept = 0.0;
-    const int x0 = best_window(cur.sig, w - crop, kept, extent);
+    const int x0 = best_window(cur.sig, w - crop, kept, rules);
     if (axis == Axis::width)
       ops.push_back(CropOp{x0, 0, w - crop, cur.sig.height()});
     else
@@ -465,6 +514,7 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOpti
     cur.sig = crop_columns(cur.sig, x0, w - crop);
     if (!cur.keep.empty()) cur.keep = crop_columns(cur.keep, x0, w - crop);
     if (!cur.whole.empty()) cur.whole = crop_columns(cur.whole, x0, w - crop);
+    if (!cur.must.empty()) cur.must = crop_columns(cur.must, x0, w - crop);
   }
   if (seams == 0) return;
   if (change < 0) {
@@ -475,6 +525,7 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOpti
     cur.sig = remove_seams(cur.sig, op.seams);
     if (!cur.keep.empty()) cur.keep = remove_seams(cur.keep, op.seams);
     if (!cur.whole.empty()) cur.whole = remove_seams(cur.whole, op.seams);
+    if (!cur.must.empty()) cur.must = remove_seams(cur.must, op.seams);
     ops.push_back(std::move(op));
     return;
   }
@@ -491,6 +542,7 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOpti
     cur.sig = insert_seams(cur.sig, op.seams, Resample::linear);
     if (!cur.keep.empty()) cur.keep = insert_seams(cur.keep, op.seams, Resample::nearest);
     if (!cur.whole.empty()) cur.whole = insert_seams(cur.whole, op.seams, Resample::nearest);
+    if (!cur.must.empty()) cur.must = insert_seams(cur.must, op.seams, Resample::nearest);
     ops.push_back(std::move(op));
     left -= n;
   }
@@ -563,9 +615,16 @@ OpPlan plan_retarget(const Image& image, const Image& significance, int target_w
                        job);
 }
 
-OpPlan plan_retarget(const Image& image, const Image& significance_in, const Image& keep, const Image& whole,
+OpPlan plan_retarget(const Image& image, const Image& significance, const Image& keep, const Image& whole,
                      int target_width, int target_height, Method method, const MultiOpOptions& options,
                      const JobControl& job) {
+  return plan_retarget(image, significance, keep, whole, Image(), target_width, target_height, method,
+                       options, job);
+}
+
+OpPlan plan_retarget(const Image& image, const Image& significance_in, const Image& keep, const Image& whole,
+                     const Image& droppable, int target_width, int target_height, Method method,
+                     const MultiOpOptions& options, const JobControl& job) {
   if (image.empty()) throw Error(ErrorKind::usage, "plan_retarget: the image is empty");
   const int w = image.width(), h = image.height();
   if (significance_in.width() != w || significance_in.height() != h || significance_in.channels() != 1 ||
@@ -573,7 +632,7 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
     throw Error(ErrorKind::usage,
                 "plan_retarget: the significance must be 1-channel f32 of the image's size " +
                     std::to_string(w) + "x" + std::to_string(h));
-  for (const Image* m : {&keep, &whole})
+  for (const Image* m : {&keep, &whole, &droppable})
     if (!m->empty() &&
         (m->width() != w || m->height() != h || m->channels() != 1 || m->type() != SampleType::u8))
       throw Error(ErrorKind::usage,
@@ -605,6 +664,27 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
     cv::Mat b = detail::as_mat(both);
     b.setTo(255, detail::as_mat(whole) != 0);
     uncut = rigid_regions(both);
+  }
+  // What the crop may not leave out: every region of uncut holding a kept or whole pixel that is
+  // not droppable (uncut also holds what rigid_regions adds around them).
+  Image must = uncut;
+  if (!uncut.empty() && !droppable.empty()) {
+    cv::Mat labels;
+    const int n = cv::connectedComponents(detail::as_mat(uncut) != 0, labels, 8, CV_32S);
+    std::vector<bool> needed(static_cast<std::size_t>(n), false);
+    for (int y = 0; y < h; ++y) {
+      const int* l = labels.ptr<int>(y);
+      const std::uint8_t* d = droppable.row<std::uint8_t>(y);
+      const std::uint8_t* k = keep.empty() ? nullptr : keep.row<std::uint8_t>(y);
+      const std::uint8_t* wh = whole.empty() ? nullptr : whole.row<std::uint8_t>(y);
+      for (int x = 0; x < w; ++x)
+        if (l[x] && !d[x] && ((k && k[x]) || (wh && wh[x]))) needed[static_cast<std::size_t>(l[x])] = true;
+    }
+    for (int y = 0; y < h; ++y) {
+      const int* l = labels.ptr<int>(y);
+      std::uint8_t* m = must.row<std::uint8_t>(y);
+      for (int x = 0; x < w; ++x) m[x] = l[x] && needed[static_cast<std::size_t>(l[x])] ? 255 : 0;
+    }
   }
   // At most 1 (above it is the seam finder's rigid tier), and 1 where nothing may cut.
   Image significance = significance_in;
@@ -641,6 +721,7 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
   };
   source.keep = small_mask(uncut);
   source.rigid = small_mask(rigid);
+  source.must = small_mask(must);
   const Image lab = detail::to_lab(source.rgb);
   ctx.palette = detail::dominant_colours(lab, options.dominant_colours, job);
   source.labels = detail::palette_labels(lab, ctx.palette);
@@ -658,14 +739,14 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
   job.report({"plan", 0, 0, plan.cost, 0.7});
 
   // The full-resolution plan. The search used the working copy only to pick the fractions.
-  Full cur{image, significance, rigid, uncut};
+  Full cur{image, significance, rigid, uncut, must};
   if (target_width != w)
     build_axis(cur, Axis::width, target_width, choice.width, options, plan.ops, job, 0.7, 0.85);
   int out_w = cur.sig.width(), out_h = cur.sig.height();
   Image rigid_now = cur.keep;
   if (target_height != h) {
     Full rotated{transposed(cur.image), transposed(cur.sig), transposed_mask(cur.keep),
-                 transposed_mask(cur.whole)};
+                 transposed_mask(cur.whole), transposed_mask(cur.must)};
     build_axis(rotated, Axis::height, target_height, choice.height, options, plan.ops, job, 0.85, 1.0);
     out_w = rotated.sig.height();
     out_h = rotated.sig.width();

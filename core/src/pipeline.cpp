@@ -166,11 +166,12 @@ constexpr double kBesideSubjectRest = 0.4;
 // What the plan keeps rigid: every protected pixel (significance exactly 1), which must fit, and
 // as many of the objects as fit with them, the most salient first (beside a subject too large to
 // keep, fewer); an object too large to keep gives way to the parts found on it. `whole` receives the
-// protected pixels and every object: what no seam or crop may cut.
+// protected pixels and every object: what no seam or crop may cut; `droppable` the objects that
+// are not salient (and their parts): the crop may leave them out whole.
 Image rigid_pieces(const Image& significance, const Image& object_labels, const std::vector<float>& strength,
                    const Image& part_labels, const std::vector<int>& part_object,
                    const std::vector<float>& part_strength, float salient_strength, Method m, int tw, int th,
-                   Image& whole) {
+                   Image& whole, Image& droppable) {
   const int w = significance.width(), h = significance.height();
   Image rigid(w, h, 1, SampleType::u8);
   cv::Mat r = detail::as_mat(rigid);
@@ -181,8 +182,10 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
                                       std::to_string(th) +
                                       " without being cut or squeezed: protect less of the photo");
   whole = rigid;
+  droppable = Image();
   if (object_labels.empty() || strength.empty() || m == Method::scale) return rigid;
-  cv::Mat wm = detail::as_mat(whole);
+  droppable = Image(w, h, 1, SampleType::u8);
+  cv::Mat wm = detail::as_mat(whole), dm = detail::as_mat(droppable);
   // Each object is looked at inside its bounding box, grown by the pixel pieces_of adds: one scan
   // of the labels instead of one per object.
   const std::vector<cv::Rect> boxes = detail::label_boxes(detail::as_mat(object_labels), strength.size());
@@ -231,6 +234,7 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
     const cv::Rect box = detail::grown_box(b, 1, labels.size());
     const cv::Mat object = labels(box) == i + 1;
     wm(box).setTo(255, object);
+    if (strength[i] < salient_strength) dm(box).setTo(255, object);
     const bool kept = keep_if_fits(box, object);
     let_go[static_cast<std::size_t>(i) + 1] = !kept;
     if (!kept && strength[i] >= salient_strength) subjects_let_go.push_back(b);
@@ -248,7 +252,9 @@ Image rigid_pieces(const Image& significance, const Image& object_labels, const 
   const cv::Mat part_mat = detail::as_mat(part_labels);
   for (int k : parts) {
     const cv::Rect box = detail::grown_box(part_boxes[k], 1, part_mat.size());
-    keep_if_fits(box, part_mat(box) == k + 1);
+    const cv::Mat part = part_mat(box) == k + 1;
+    if (keep_if_fits(box, part) && strength[static_cast<std::size_t>(part_object[k]) - 1] < salient_strength)
+      dm(box).setTo(255, part);
   }
   return rigid;
 }
@@ -675,16 +681,18 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
         flat = Image(px.width(), px.height(), 1, SampleType::f32);
       }
       const Image& significance = results_.significance ? *results_.significance : flat;
-      // Objects too large to keep rigid are still not cropped off (a crop may cut only scenery).
-      Image whole;
+      // Objects too large to keep rigid are still not cut by the crop (it may cut only scenery); it
+      // may leave out whole an object that is not salient rather than scale the photo to keep it.
+      Image whole, droppable;
       static const DetectedObjects kNone;
       const DetectedObjects& found =
           detected_objects_ && !object_labels_.empty() ? *detected_objects_ : kNone;
       Image rigid = rigid_pieces(significance, object_labels_, found.strength, part_labels_,
                                  found.part_object, found.part_strength, options_.objects.min_saliency, m,
-                                 target_width(), target_height(), whole);
-      results_.plan = std::make_shared<const OpPlan>(plan_retarget(
-          guide, significance, rigid, whole, target_width(), target_height(), m, options_.multiop, job));
+                                 target_width(), target_height(), whole, droppable);
+      results_.plan = std::make_shared<const OpPlan>(plan_retarget(guide, significance, rigid, whole,
+                                                                   droppable, target_width(), target_height(),
+                                                                   m, options_.multiop, job));
       results_.rigid = share(std::move(rigid));
       break;
     }

@@ -11,6 +11,7 @@
 #include <stop_token>
 #include <string>
 #include <tuple>
+#include <variant>
 #include <vector>
 
 #include "cv_bridge.hpp"
@@ -222,6 +223,35 @@ TEST(Distinctness, ObjectsLeaveTheRestOfThePhotoAShare) {
   EXPECT_EQ(static_cast<int>(covered(rigid, left) >= 0.95) + static_cast<int>(covered(rigid, right) >= 0.95),
             1)
       << "left " << covered(rigid, left) << ", right " << covered(rigid, right);
+}
+
+// Texels beside a plain sky and half texels at the sides are distinct, not salient: a crop may
+// leave one out whole rather than scale the photo to keep them all, but never cuts one. Before,
+// `--method crop` on this lattice cropped 26 columns and scaled the rest to half its width.
+TEST(Distinctness, ACropLeavesAnObjectOutWholeRatherThanSqueezeThePhoto) {
+  const Image pixels = retarget::test::sample_at_width("disc_lattice.jpg", 500).pixels;
+  const int w = pixels.width(), h = pixels.height();
+  retarget::Photo photo;
+  photo.pixels = pixels;
+  retarget::Pipeline pipeline(photo);
+  pipeline.set_method(retarget::ResizeMethod::crop);
+  pipeline.set_target(w / 2, h);
+  pipeline.run({});
+  const retarget::PipelineResults& r = pipeline.results();
+  ASSERT_TRUE(r.objects && r.plan && r.result);
+  ASSERT_GT(cv::countNonZero(retarget::detail::as_mat(*r.objects)), 0) << "no texel was taken as an object";
+  for (const auto& op : r.plan->ops)
+    EXPECT_FALSE(std::holds_alternative<retarget::ScaleOp>(op)) << "the crop scaled the photo";
+  // Every object is in the result whole or not at all.
+  cv::Mat labels;
+  const int n = cv::connectedComponents(retarget::detail::as_mat(*r.objects), labels, 8, CV_32S);
+  for (int k = 1; k < n; ++k) {
+    Image object(w, h, 1, SampleType::u8);
+    retarget::detail::as_mat(object).setTo(255, labels == k);
+    const Image moved = retarget::apply_plan(*r.plan, object, Resample::nearest);
+    if (cv::countNonZero(retarget::detail::as_mat(moved)) == 0) continue;
+    EXPECT_EQ(retarget::test::moved_whole(pixels, object, *r.plan, *r.result), "") << "object " << k;
+  }
 }
 
 // A shaded ball with two seams (as on a tennis ball) and a highlight, drawn into an RGB u8 photo

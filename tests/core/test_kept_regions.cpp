@@ -8,6 +8,7 @@
 #include <cstring>
 #include <random>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "retarget/error.hpp"
@@ -225,6 +226,56 @@ TEST(KeptRegions, WholeRegionsAreNotCroppedOff) {
     }
     EXPECT_EQ(rows, 2 * h / 3 - h / 3) << retarget::to_string(m);
   }
+}
+
+// Droppable regions (detected objects that are not salient): the crop may leave one out whole
+// instead of scaling to keep it, never cut it; a region with any pixel that is not droppable must
+// stay, as every kept region did before.
+TEST(KeptRegions, TheCropLeavesOutADroppableRegionWholeButNeverCutsIt) {
+  const Image photo = sample_at_width("coffee.jpg", 160).pixels;
+  const int w = photo.width(), h = photo.height();
+  Image significance(w, h, 1, SampleType::f32);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) significance.row<float>(y)[x] = 0.3f;
+  const Image left = disc_mask(w, h, 0.1f * w, 0.5f * h, 0.08f * h);
+  const Image right = disc_mask(w, h, 0.9f * w, 0.4f * h, 0.08f * h);
+  Image keep = left;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (right.row<std::uint8_t>(y)[x]) keep.row<std::uint8_t>(y)[x] = 255;
+  const Image guide = retarget::convert(photo, SampleType::f32);
+  const auto scaled = [](const OpPlan& plan) {
+    for (const auto& op : plan.ops)
+      if (std::holds_alternative<ScaleOp>(op)) return true;
+    return false;
+  };
+  // Both must stay: the crop keeps them and scaling takes the rest.
+  const OpPlan both = retarget::plan_retarget(guide, significance, keep, Image(), w / 2, h, Method::crop);
+  EXPECT_TRUE(scaled(both));
+  expect_plan_keeps(photo, left, both, "left, both kept");
+  expect_plan_keeps(photo, right, both, "right, both kept");
+  // The right one may go: a pure crop keeps the left one pixel for pixel and leaves the right out.
+  const OpPlan one =
+      retarget::plan_retarget(guide, significance, keep, Image(), right, w / 2, h, Method::crop);
+  EXPECT_FALSE(scaled(one));
+  expect_plan_keeps(photo, left, one, "left, right droppable");
+  EXPECT_EQ(count(retarget::apply_plan(one, right, Resample::nearest)), 0);
+  // Both may go, in multiop too: each is in the result whole or not at all.
+  for (Method m : {Method::crop, Method::multiop}) {
+    const OpPlan plan = retarget::plan_retarget(guide, significance, keep, Image(), keep, w / 2, h, m);
+    for (const Image* disc : {&left, &right}) {
+      const int n = count(retarget::apply_plan(plan, *disc, Resample::nearest));
+      if (n > 0)
+        expect_plan_keeps(photo, *disc, plan, std::string(retarget::to_string(m)) + ", both droppable");
+    }
+  }
+  // A region only partly droppable stays.
+  Image half = right;  // its upper half
+  for (int y = static_cast<int>(0.4f * h); y < h; ++y)
+    for (int x = 0; x < w; ++x) half.row<std::uint8_t>(y)[x] = 0;
+  const OpPlan part =
+      retarget::plan_retarget(guide, significance, keep, Image(), half, w / 2, h, Method::crop);
+  expect_plan_keeps(photo, right, part, "right, partly droppable");
 }
 
 // A kept piece beside a whole region that spans the photo (a sign on a butterfly's wing: no seam

@@ -64,6 +64,14 @@ OpPlan plan_retarget(const Image& image, const Image& significance, const Image&
                      int target_width, int target_height, Method method, const MultiOpOptions& options = {},
                      const JobControl& job = {});
 
+// The same, where the crop may leave out whole (but never cut) every connected region of keep and
+// whole that lies entirely in `droppable` (same format, may be empty): objects a photographer
+// would rather crop off than squeeze the photo for. Their pixels still count as kept mass, so the
+// crop leaves one out only where that costs less than scaling.
+OpPlan plan_retarget(const Image& image, const Image& significance, const Image& keep, const Image& whole,
+                     const Image& droppable, int target_width, int target_height, Method method,
+                     const MultiOpOptions& options = {}, const JobControl& job = {});
+
 // What a seam may not take so that every connected region of `keep` (non-zero pixels) moves as
 // one piece: the region grown by a pixel (which closes the diagonal gaps a seam could slip
 // through), filled between its first and last pixel in every row and in every column. A seam
