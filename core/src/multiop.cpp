@@ -11,8 +11,9 @@
 //    with the losses as fractions of the significance mass of the axis' input:
 //      L_crop  = mass outside the crop window (the window keeping the most mass),
 //      L_seam  = mass on the removed (or duplicated) seam pixels,
-//      L_scale = scale_distortion * |1 - r| * (mass left when scaling starts), r the scale factor:
-//                a squeezed pixel loses scale_distortion of what a removed one does.
+//      L_scale = |1 - r| * (mass left when scaling starts, each pixel's times scale_distortion, or
+//                texture_scale_distortion in the T-region), r the scale factor: a squeezed pixel
+//                loses that share of what a removed one does.
 //    D_dcd compares dominant-colour percentages (dominant_colours.hpp): a k-means palette of the
 //    source in CIELAB, the share of pixels nearest each colour in the source and in the
 //    candidate, D = sqrt((p-q)^T A (p-q)). Scaling is taken to keep the percentages (area
@@ -70,6 +71,16 @@ Image crop_columns(const Image& src, int x0, int width) {
   for (int y = 0; y < src.height(); ++y)
     std::memcpy(out.row<std::byte>(y), src.row<std::byte>(y) + px * x0, out.stride());
   return out;
+}
+
+// The sum of a non-negative f32 map.
+double plain_mass(const Image& m) {
+  double total = 0.0;
+  for (int y = 0; y < m.height(); ++y) {
+    const float* s = m.row<float>(y);
+    for (int x = 0; x < m.width(); ++x) total += s[x];
+  }
+  return total;
 }
 
 double mass(const Image& sig) {
@@ -201,11 +212,13 @@ struct Work {
   Image keep;    // u8 regions the crop must not cut (rigid ones and whole ones), or empty
   Image rigid;   // u8 rigid regions (seams cross whole ones first), or empty
   Image must;    // u8 regions of keep the crop may not leave out, or empty
+  Image scaled;  // f32 what scaling distorts: significance times the scale distortion of its region
 
   int width() const { return sig.width(); }
   Work transposed() const {
-    return {retarget::transposed(rgb), retarget::transposed(sig), retarget::transposed(labels),
-            transposed_mask(keep),     transposed_mask(rigid),    transposed_mask(must)};
+    return {retarget::transposed(rgb),   retarget::transposed(sig), retarget::transposed(labels),
+            transposed_mask(keep),       transposed_mask(rigid),    transposed_mask(must),
+            retarget::transposed(scaled)};
   }
   Work cropped(int x0, int len) const {
     const auto crop = [&](const Image& m) { return m.empty() ? Image() : crop_columns(m, x0, len); };
@@ -214,7 +227,8 @@ struct Work {
             crop_columns(labels, x0, len),
             crop(keep),
             crop(rigid),
-            crop(must)};
+            crop(must),
+            crop_columns(scaled, x0, len)};
   }
   Work removed(const std::vector<Seam>& seams) const {
     const auto remove = [&](const Image& m) { return m.empty() ? Image() : remove_seams(m, seams); };
@@ -223,7 +237,8 @@ struct Work {
             remove_seams(labels, seams),
             remove(keep),
             remove(rigid),
-            remove(must)};
+            remove(must),
+            remove_seams(scaled, seams)};
   }
   Work inserted(const std::vector<Seam>& source_seams) const {
     const auto insert = [&](const Image& m) {
@@ -234,7 +249,8 @@ struct Work {
             insert_seams(labels, source_seams, Resample::nearest),
             insert(keep),
             insert(rigid),
-            insert(must)};
+            insert(must),
+            insert_seams(scaled, source_seams, Resample::linear)};
   }
 };
 
@@ -254,6 +270,7 @@ struct SeamRun {
   // step started from (every step but the last takes all of its seams).
   std::vector<std::vector<Seam>> steps;
   std::vector<double> mass;                 // per seam: significance removed or duplicated
+  std::vector<double> scaled;               // per seam: the same of Work::scaled
   std::vector<std::vector<double>> colour;  // per seam: pixels per palette colour
 };
 
@@ -263,13 +280,15 @@ SeamRun run_seams(const Work& in, int count, bool insert, int palette_size, cons
   run.insert = insert;
   const auto account = [&](const Work& w, const std::vector<Seam>& source) {
     for (const Seam& s : source) {
-      double m = 0.0;
+      double m = 0.0, sc = 0.0;
       std::vector<double> c(palette_size, 0.0);
       for (int y = 0; y < w.sig.height(); ++y) {
         m += std::clamp(w.sig.row<float>(y)[s[y]], 0.0f, 1.0f);
+        sc += w.scaled.row<float>(y)[s[y]];
         c[w.labels.row<std::uint8_t>(y)[s[y]]] += 1.0;
       }
       run.mass.push_back(m);
+      run.scaled.push_back(sc);
       run.colour.push_back(std::move(c));
     }
   };
@@ -350,7 +369,7 @@ AxisSearch search_axis(const Work& in, int target, const std::vector<GridPoint>&
   const MultiOpOptions& opt = ctx.options;
   const int w = in.width(), change = target - w;
   const int k = ctx.palette.size();
-  const double total = mass(in.sig);
+  const double total = mass(in.sig), total_scaled = plain_mass(in.scaled);
   const double norm = total > 0.0 ? 1.0 / total : 0.0;
   const CropRules rules = crop_rules(in.keep, in.must, w);
 
@@ -372,34 +391,42 @@ AxisSearch search_axis(const Work& in, int target, const std::vector<GridPoint>&
     double kept = total;
     const int x0 = crop > 0 ? best_window(in.sig, w - crop, kept, rules) : 0;
     const Work window = in.cropped(x0, w - crop);
+    const double window_scaled = crop > 0 ? plain_mass(window.scaled) : total_scaled;
     const std::vector<double> window_colours = detail::colour_histogram(window.labels, k);
     const double g0 = from + span * group++;
     SeamRun& run = result.runs[crop] =
         run_seams(window, most, change > 0, k, opt.seams, sub_job(job, g0, g0 + span));
 
     // Walk the seams once, taking the running sums at every count a point asks for.
-    std::map<int, std::pair<double, std::vector<double>>> at;  // seams -> (mass, colours)
+    struct Sums {
+      double mass = 0.0, scaled = 0.0;
+      std::vector<double> colours;
+    };
+    std::map<int, Sums> at;  // by seam count
     for (const Evaluated& e : evaluated)
       if (e.crop == crop) at[e.seams];
-    double seam_mass = 0.0;
+    double seam_mass = 0.0, seam_scaled = 0.0;
     std::vector<double> colours = window_colours;
     const double sign = change > 0 ? 1.0 : -1.0;
     for (int i = 0;; ++i) {
-      if (auto it = at.find(i); it != at.end()) it->second = {seam_mass, colours};
+      if (auto it = at.find(i); it != at.end()) it->second = {seam_mass, seam_scaled, colours};
       if (i == most) break;
       seam_mass += run.mass[i];
+      seam_scaled += run.scaled[i];
       for (int c = 0; c < k; ++c) colours[c] += sign * run.colour[i][c];
     }
     for (Evaluated& e : evaluated) {
       if (e.crop != crop) continue;
-      const auto& [removed, cand_colours] = at[e.seams];
+      const Sums& sums = at[e.seams];
+      const double removed = sums.mass;
+      const std::vector<double>& cand_colours = sums.colours;
       e.window = x0;
       const int before_scale = w - crop + static_cast<int>(sign) * e.seams;
-      const double left = kept + sign * removed;  // mass when scaling starts
+      const double left = window_scaled + sign * sums.scaled;  // what scaling distorts
       const double r = static_cast<double>(target) / before_scale;
       const double l_crop = (total - kept) * norm;
       const double l_seam = removed * norm;
-      const double l_scale = opt.scale_distortion * std::abs(1.0 - r) * left * norm;
+      const double l_scale = std::abs(1.0 - r) * left * norm;
       e.loss = l_crop + l_seam + l_scale;
       e.cost = detail::dcd_distance(ctx.source_colours, cand_colours, ctx.palette) +
                opt.energy_weight * (prior_loss + e.loss);
@@ -593,6 +620,9 @@ void check_options(const MultiOpOptions& o) {
     fail("energy_weight " + std::to_string(o.energy_weight) + " must be finite and >= 0");
   if (!std::isfinite(o.scale_distortion) || o.scale_distortion < 0.0)
     fail("scale_distortion " + std::to_string(o.scale_distortion) + " must be finite and >= 0");
+  if (!std::isfinite(o.texture_scale_distortion) || o.texture_scale_distortion < 0.0)
+    fail("texture_scale_distortion " + std::to_string(o.texture_scale_distortion) +
+         " must be finite and >= 0");
   if (o.dominant_colours < 1 || o.dominant_colours > 64)
     fail("dominant_colours " + std::to_string(o.dominant_colours) + " is out of range 1..64");
 }
@@ -618,13 +648,13 @@ OpPlan plan_retarget(const Image& image, const Image& significance, int target_w
 OpPlan plan_retarget(const Image& image, const Image& significance, const Image& keep, const Image& whole,
                      int target_width, int target_height, Method method, const MultiOpOptions& options,
                      const JobControl& job) {
-  return plan_retarget(image, significance, keep, whole, Image(), target_width, target_height, method,
-                       options, job);
+  return plan_retarget(image, significance, keep, whole, Image(), Image(), target_width, target_height,
+                       method, options, job);
 }
 
 OpPlan plan_retarget(const Image& image, const Image& significance_in, const Image& keep, const Image& whole,
-                     const Image& droppable, int target_width, int target_height, Method method,
-                     const MultiOpOptions& options, const JobControl& job) {
+                     const Image& droppable, const Image& texture, int target_width, int target_height,
+                     Method method, const MultiOpOptions& options, const JobControl& job) {
   if (image.empty()) throw Error(ErrorKind::usage, "plan_retarget: the image is empty");
   const int w = image.width(), h = image.height();
   if (significance_in.width() != w || significance_in.height() != h || significance_in.channels() != 1 ||
@@ -632,7 +662,7 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
     throw Error(ErrorKind::usage,
                 "plan_retarget: the significance must be 1-channel f32 of the image's size " +
                     std::to_string(w) + "x" + std::to_string(h));
-  for (const Image* m : {&keep, &whole, &droppable})
+  for (const Image* m : {&keep, &whole, &droppable, &texture})
     if (!m->empty() &&
         (m->width() != w || m->height() != h || m->channels() != 1 || m->type() != SampleType::u8))
       throw Error(ErrorKind::usage,
@@ -722,6 +752,20 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
   source.keep = small_mask(uncut);
   source.rigid = small_mask(rigid);
   source.must = small_mask(must);
+  // What scaling distorts: the significance times scale_distortion, texture_scale_distortion in
+  // the T-region (a squeezed texel is seen where a squeezed sky is not).
+  source.scaled = Image(sw, sh, 1, SampleType::f32);
+  {
+    const Image small_texture = small_mask(texture);
+    const auto plain = static_cast<float>(options.scale_distortion);
+    const auto textured = static_cast<float>(options.texture_scale_distortion);
+    for (int y = 0; y < sh; ++y) {
+      const float* sg = source.sig.row<float>(y);
+      const std::uint8_t* tx = small_texture.empty() ? nullptr : small_texture.row<std::uint8_t>(y);
+      float* o = source.scaled.row<float>(y);
+      for (int x = 0; x < sw; ++x) o[x] = std::clamp(sg[x], 0.0f, 1.0f) * (tx && tx[x] ? textured : plain);
+    }
+  }
   const Image lab = detail::to_lab(source.rgb);
   ctx.palette = detail::dominant_colours(lab, options.dominant_colours, job);
   source.labels = detail::palette_labels(lab, ctx.palette);

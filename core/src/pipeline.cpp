@@ -690,9 +690,11 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       Image rigid = rigid_pieces(significance, object_labels_, found.strength, part_labels_,
                                  found.part_object, found.part_strength, options_.objects.min_saliency, m,
                                  target_width(), target_height(), whole, droppable);
-      results_.plan = std::make_shared<const OpPlan>(plan_retarget(guide, significance, rigid, whole,
-                                                                   droppable, target_width(), target_height(),
-                                                                   m, options_.multiop, job));
+      static const Image kNoTexture;
+      const Image& texture = results_.tmask ? *results_.tmask : kNoTexture;
+      results_.plan = std::make_shared<const OpPlan>(
+          plan_retarget(guide, significance, rigid, whole, droppable, texture, target_width(),
+                        target_height(), m, options_.multiop, job));
       results_.rigid = share(std::move(rigid));
       break;
     }

@@ -256,13 +256,14 @@ TEST(KeptRegions, TheCropLeavesOutADroppableRegionWholeButNeverCutsIt) {
   expect_plan_keeps(photo, right, both, "right, both kept");
   // The right one may go: a pure crop keeps the left one pixel for pixel and leaves the right out.
   const OpPlan one =
-      retarget::plan_retarget(guide, significance, keep, Image(), right, w / 2, h, Method::crop);
+      retarget::plan_retarget(guide, significance, keep, Image(), right, Image(), w / 2, h, Method::crop);
   EXPECT_FALSE(scaled(one));
   expect_plan_keeps(photo, left, one, "left, right droppable");
   EXPECT_EQ(count(retarget::apply_plan(one, right, Resample::nearest)), 0);
   // Both may go, in multiop too: each is in the result whole or not at all.
   for (Method m : {Method::crop, Method::multiop}) {
-    const OpPlan plan = retarget::plan_retarget(guide, significance, keep, Image(), keep, w / 2, h, m);
+    const OpPlan plan =
+        retarget::plan_retarget(guide, significance, keep, Image(), keep, Image(), w / 2, h, m);
     for (const Image* disc : {&left, &right}) {
       const int n = count(retarget::apply_plan(plan, *disc, Resample::nearest));
       if (n > 0)
@@ -274,7 +275,7 @@ TEST(KeptRegions, TheCropLeavesOutADroppableRegionWholeButNeverCutsIt) {
   for (int y = static_cast<int>(0.4f * h); y < h; ++y)
     for (int x = 0; x < w; ++x) half.row<std::uint8_t>(y)[x] = 0;
   const OpPlan part =
-      retarget::plan_retarget(guide, significance, keep, Image(), half, w / 2, h, Method::crop);
+      retarget::plan_retarget(guide, significance, keep, Image(), half, Image(), w / 2, h, Method::crop);
   expect_plan_keeps(photo, right, part, "right, partly droppable");
 }
 

@@ -179,6 +179,30 @@ TEST(MultiOp, UniformSignificanceKeepsScalingInTheMix) {
   EXPECT_GT(s.scale, 0) << "crop " << s.crop << " seams " << s.seams;
 }
 
+// Squeezing a texture shows (its texels lose their shape), squeezing a sky does not: with the
+// image marked as T-region, scaling costs texture_scale_distortion and the plan scales less; with
+// that equal to scale_distortion the plan is the one without a T-region.
+TEST(MultiOp, ScalingATextureCostsMoreThanScalingPlainContent) {
+  const int w = 120, h = 80;
+  const Image img = texture(w, h, 4), sig = uniform_significance(w, h, 0.5f);
+  Image all_texture(w, h, 1, SampleType::u8);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) all_texture.row<std::uint8_t>(y)[x] = 255;
+  retarget::MultiOpOptions o;
+  o.texture_scale_distortion = 2.0;  // clearly above removing: at 1.0 scaling a third ties a crop
+  const auto plan = [&](const Image& t) {
+    return retarget::plan_retarget(img, sig, Image(), Image(), Image(), t, 80, h, Method::multiop, o);
+  };
+  const WidthShare plain = width_share(plan(Image()));
+  const WidthShare textured = width_share(plan(all_texture));
+  EXPECT_GT(plain.scale, 0);
+  EXPECT_LT(textured.scale, plain.scale) << "crop " << textured.crop << " seams " << textured.seams;
+  o.texture_scale_distortion = o.scale_distortion;
+  EXPECT_EQ(retarget::plan_to_json(plan(all_texture)), retarget::plan_to_json(plan(Image())));
+  o.texture_scale_distortion = -1.0;
+  EXPECT_THROW(plan(all_texture), Error);
+}
+
 TEST(MultiOp, CostIsNoMoreThanAnySingleOperator) {
   const int w = 90, h = 60;
   const Image img = texture(w, h, 5);

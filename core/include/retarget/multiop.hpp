@@ -6,7 +6,8 @@
 // The cost of a plan, evaluated on a working copy (long side <= search_max_side):
 //   D_dcd(source, result) + energy_weight * (L_crop + L_seam + L_scale), summed over the axes,
 // where the L are fractions of the significance mass: outside the crop window, on the removed
-// (or duplicated) seam pixels, and scale_distortion * |1 - scale factor| of the mass being scaled;
+// (or duplicated) seam pixels, and scale_distortion * |1 - scale factor| of the mass being scaled
+// (texture_scale_distortion for the T-region's mass, when plan_retarget is given it);
 // D_dcd is the distance of dominant-colour percentages (a k-means palette in CIELAB of
 // `dominant_colours` colours; 0..sqrt(2)). Removing an unimportant region that covers a fraction b
 // of the image changes the percentages by about (1 - b) per unit of width removed, while scaling
@@ -37,7 +38,11 @@ struct MultiOpOptions {
   int search_max_side = 256;      // the search evaluates candidates on a copy at most this large
   double energy_weight = 8.0;     // weight of the significance term against the colour term
   double scale_distortion = 0.5;  // significance lost per pixel of scaling, relative to removal
-  int dominant_colours = 8;       // size of the dominant colour descriptor's palette
+  // The same in the T-region (plan_retarget's `texture`), where a squeezed texel shows and a
+  // squeezed sky does not. At 1.0 the lattices of tests/bench/texel_aspect.py keep their texels'
+  // aspect (median 0.99 at 50% width, 0.67 at 0.5) and the blind review is unchanged.
+  double texture_scale_distortion = 1.0;
+  int dominant_colours = 8;  // size of the dominant colour descriptor's palette
 };
 
 // Plans a resize of `image` (with its 1-channel f32 `significance` of the same size) to
@@ -67,10 +72,12 @@ OpPlan plan_retarget(const Image& image, const Image& significance, const Image&
 // The same, where the crop may leave out whole (but never cut) every connected region of keep and
 // whole that lies entirely in `droppable` (same format, may be empty): objects a photographer
 // would rather crop off than squeeze the photo for. Their pixels still count as kept mass, so the
-// crop leaves one out only where that costs less than scaling.
+// crop leaves one out only where that costs less than scaling. Scaling the pixels of `texture`
+// (the T-region, same format, may be empty) costs texture_scale_distortion instead of
+// scale_distortion.
 OpPlan plan_retarget(const Image& image, const Image& significance, const Image& keep, const Image& whole,
-                     const Image& droppable, int target_width, int target_height, Method method,
-                     const MultiOpOptions& options = {}, const JobControl& job = {});
+                     const Image& droppable, const Image& texture, int target_width, int target_height,
+                     Method method, const MultiOpOptions& options = {}, const JobControl& job = {});
 
 // What a seam may not take so that every connected region of `keep` (non-zero pixels) moves as
 // one piece: the region grown by a pixel (which closes the diagonal gaps a seam could slip
