@@ -40,7 +40,8 @@ struct MultiOpOptions {
   double scale_distortion = 0.5;  // significance lost per pixel of scaling, relative to removal
   // The same in the T-region (plan_retarget's `texture`), where a squeezed texel shows and a
   // squeezed sky does not. At 1.0 the lattices of tests/bench/texel_aspect.py keep their texels'
-  // aspect (median 0.99 at 50% width, 0.67 at 0.5) and the blind review is unchanged.
+  // aspect (median 0.99 at 50% width, 0.67 at 0.5), and blind reviewers judging both builds
+  // preferred them equally often.
   double texture_scale_distortion = 1.0;
   int dominant_colours = 8;  // size of the dominant colour descriptor's palette
 };
