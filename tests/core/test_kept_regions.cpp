@@ -32,6 +32,7 @@ using retarget::SampleType;
 using retarget::ScaleOp;
 using retarget::Span;
 
+using retarget::test::filled;
 using retarget::test::noise_rgb8;
 using retarget::test::sample_at_width;
 
@@ -234,9 +235,7 @@ TEST(KeptRegions, WholeRegionsAreNotCroppedOff) {
 TEST(KeptRegions, TheCropLeavesOutADroppableRegionWholeButNeverCutsIt) {
   const Image photo = sample_at_width("coffee.jpg", 160).pixels;
   const int w = photo.width(), h = photo.height();
-  Image significance(w, h, 1, SampleType::f32);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) significance.row<float>(y)[x] = 0.3f;
+  const Image significance = filled(w, h, 0.3f);
   const Image left = disc_mask(w, h, 0.1f * w, 0.5f * h, 0.08f * h);
   const Image right = disc_mask(w, h, 0.9f * w, 0.4f * h, 0.08f * h);
   Image keep = left;
@@ -285,9 +284,7 @@ TEST(KeptRegions, TheCropLeavesOutADroppableRegionWholeButNeverCutsIt) {
 TEST(KeptRegions, SeamsCrossAWholeRegionRatherThanAKeptPiece) {
   const Image photo = sample_at_width("coffee.jpg", 160).pixels;
   const int w = photo.width(), h = photo.height();
-  Image significance(w, h, 1, SampleType::f32);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) significance.row<float>(y)[x] = 0.3f;
+  const Image significance = filled(w, h, 0.3f);
   Image whole(w, h, 1, SampleType::u8);
   for (int y = h / 3; y < 2 * h / 3; ++y)
     for (int x = 0; x < w; ++x) whole.row<std::uint8_t>(y)[x] = 255;

@@ -27,6 +27,7 @@ using retarget::Method;
 using retarget::OpPlan;
 using retarget::SampleType;
 
+using retarget::test::filled;
 using retarget::test::smooth_rgb;
 
 namespace {
@@ -44,13 +45,6 @@ Image texture(int w, int h, unsigned seed) {
       p[2] = static_cast<std::uint8_t>((x * 3 + y * 2) % 200 + rng() % 40);
     }
   return img;
-}
-
-Image uniform_significance(int w, int h, float v) {
-  Image s(w, h, 1, SampleType::f32);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) s.row<float>(y)[x] = v;
-  return s;
 }
 
 // A smooth significance with a bright middle, so seams, crops and scaling all have a reason.
@@ -126,7 +120,7 @@ TEST(MultiOp, EveryMethodReachesTheExactSize) {
 
 TEST(MultiOp, RejectsImpossibleTargets) {
   const Image img = texture(50, 20, 2);
-  const Image sig = uniform_significance(50, 20, 0.5f);
+  const Image sig = filled(50, 20, 0.5f);
   try {
     retarget::plan_retarget(img, sig, 0, 20, Method::multiop);
     FAIL();
@@ -136,8 +130,7 @@ TEST(MultiOp, RejectsImpossibleTargets) {
   }
   EXPECT_THROW(retarget::plan_retarget(img, sig, 50, 81, Method::multiop), Error);
   EXPECT_THROW(retarget::plan_retarget(img, sig, 60, 20, Method::crop), Error);
-  EXPECT_THROW(retarget::plan_retarget(img, uniform_significance(49, 20, 0.5f), 40, 20, Method::multiop),
-               Error);
+  EXPECT_THROW(retarget::plan_retarget(img, filled(49, 20, 0.5f), 40, 20, Method::multiop), Error);
   retarget::MultiOpOptions bad;
   bad.search_steps = 0;
   EXPECT_THROW(retarget::plan_retarget(img, sig, 40, 20, Method::multiop, bad), Error);
@@ -147,7 +140,7 @@ TEST(MultiOp, CropsOrCarvesAWideFlatBorderInsteadOfScaling) {
   // A flat grey surround, 85% of the width, around an important colourful centre.
   const int w = 200, h = 80, c0 = 85, c1 = 115;
   Image img(w, h, 3, SampleType::u8);
-  Image sig = uniform_significance(w, h, 1.0f / 255);
+  Image sig = filled(w, h, 1.0f / 255);
   const Image centre = texture(w, h, 3);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
@@ -172,8 +165,7 @@ TEST(MultiOp, CropsOrCarvesAWideFlatBorderInsteadOfScaling) {
 
 TEST(MultiOp, UniformSignificanceKeepsScalingInTheMix) {
   const int w = 120, h = 80;
-  const OpPlan plan =
-      retarget::plan_retarget(texture(w, h, 4), uniform_significance(w, h, 0.5f), 80, h, Method::multiop);
+  const OpPlan plan = retarget::plan_retarget(texture(w, h, 4), filled(w, h, 0.5f), 80, h, Method::multiop);
   const WidthShare s = width_share(plan);
   EXPECT_EQ(s.crop + s.seams + s.scale, 40);
   EXPECT_GT(s.scale, 0) << "crop " << s.crop << " seams " << s.seams;
@@ -184,7 +176,7 @@ TEST(MultiOp, UniformSignificanceKeepsScalingInTheMix) {
 // that equal to scale_distortion the plan is the one without a T-region.
 TEST(MultiOp, ScalingATextureCostsMoreThanScalingPlainContent) {
   const int w = 120, h = 80;
-  const Image img = texture(w, h, 4), sig = uniform_significance(w, h, 0.5f);
+  const Image img = texture(w, h, 4), sig = filled(w, h, 0.5f);
   Image all_texture(w, h, 1, SampleType::u8);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) all_texture.row<std::uint8_t>(y)[x] = 255;
