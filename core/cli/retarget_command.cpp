@@ -294,6 +294,10 @@ void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, co
           {"stages", stages},
           {"texture_ms", texture_report(r.texture_ms)},
           {"synthesis_levels", levels},
+          {"coherence",
+           {{"plan", {{"mean", r.plan_coherence.mean}, {"worst", r.plan_coherence.worst}}},
+            {"synthesis", {{"mean", r.synthesis_coherence.mean}, {"worst", r.synthesis_coherence.worst}}},
+            {"synthesis_discarded", r.synthesis_discarded}}},
           {"peak_rss_mib", peak_rss_mib()}};
       write(opt.in.report,
             [&] { write_file_atomically(opt.in.report, report.dump(2) + "\n", opt.in.overwrite); });

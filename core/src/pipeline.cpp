@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <future>
 #include <opencv2/imgproc.hpp>
@@ -12,6 +13,7 @@
 #include "cv_bridge.hpp"
 #include "object_labels.hpp"
 #include "retarget/error.hpp"
+#include "retarget/similarity.hpp"
 
 namespace retarget {
 namespace {
@@ -289,6 +291,16 @@ void add_thin_structures(const Image& photo, const Image& tmask, const PipelineO
 
 std::shared_ptr<const Image> share(Image img) {
   return std::make_shared<const Image>(std::move(img));
+}
+
+// The plan's result and the synthesis, each by its coherence with the photo, on two threads.
+struct Coherences {
+  Coherence plan, synthesis;
+};
+Coherences coherences(const Image& photo, const Image& plan, const Image& synthesis) {
+  auto of_plan = std::async(std::launch::async, [&] { return coherence(photo, plan); });
+  const Coherence of_synthesis = coherence(photo, synthesis);
+  return {of_plan.get(), of_synthesis};
 }
 
 // The synthesis works in RGB f32; bring its output back to the photo's channels and sample type,
@@ -746,6 +758,8 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       break;
     }
     case Stage::merge: {
+      results_.plan_coherence = results_.synthesis_coherence = {};
+      results_.synthesis_discarded = false;
       if (!results_.synthesis) {
         results_.result = results_.initial;
         break;
@@ -754,12 +768,32 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       // synthesized and kept pixels for the merge (paper 3.6) to hide.
       if (results_.synthesis->whole_image) {
         results_.result = share(to_photo_layout(*results_.before_merge, *results_.initial));
-        break;
+      } else {
+        MergeInput in{photo_f32_,         *results_.before_merge, *results_.tmask_out, *results_.backward_map,
+                      *results_.keep_out, *results_.keep};
+        MergeResult r = merge(in, options_.merge, backend_instance(), job, {});
+        results_.result = share(to_photo_layout(r.output, *results_.initial));
       }
-      MergeInput in{photo_f32_,         *results_.before_merge, *results_.tmask_out, *results_.backward_map,
-                    *results_.keep_out, *results_.keep};
-      MergeResult r = merge(in, options_.merge, backend_instance(), job, {});
-      results_.result = share(to_photo_layout(r.output, *results_.initial));
+      if (options_.synthesis_coherence_tolerance > 0) {
+        job.check_cancel();
+        const Coherences c = coherences(photo_f32_, *results_.initial, *results_.result);
+        job.check_cancel();
+        results_.plan_coherence = c.plan;
+        results_.synthesis_coherence = c.synthesis;
+        // Kept where it mends the plan's worst patches (a carved seam, a cut edge) by more than the
+        // tolerance, even when it softens the rest: the eye finds the seam first.
+        const double tolerance = options_.synthesis_coherence_tolerance;
+        if (c.synthesis.mean > c.plan.mean * tolerance && c.synthesis.worst * tolerance > c.plan.worst) {
+          results_.synthesis_discarded = true;
+          results_.result = results_.initial;
+          char line[160];
+          std::snprintf(line, sizeof line,
+                        "the synthesis was less coherent than the operator plan's result (%.5f against "
+                        "%.5f): the result is the plan's",
+                        c.synthesis.mean, c.plan.mean);
+          results_.note = results_.note.empty() ? line : results_.note + "; " + line;
+        }
+      }
       break;
     }
   }

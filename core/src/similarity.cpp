@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -73,8 +74,10 @@ float patch_ssd(const Plane& A, int ax, int ay, const Plane& B, int bx, int by, 
   return sum;
 }
 
-// Mean over A's patches of the distance to the nearest patch of B (PatchMatch).
-double mean_nn_distance(const Plane& A, const Plane& B, const SimilarityOptions& o, std::uint64_t seed) {
+// Per patch of A, the distance to its nearest patch of B (PatchMatch), as a mean squared difference
+// per sample.
+std::vector<float> nn_distances(const Plane& A, const Plane& B, const SimilarityOptions& o,
+                                std::uint64_t seed) {
   const int s = o.patch_size;
   const int aw = A.width - s + 1, ah = A.height - s + 1;  // valid top-left corners
   const int bw = B.width - s + 1, bh = B.height - s + 1;
@@ -126,14 +129,23 @@ double mean_nn_distance(const Plane& A, const Plane& B, const SimilarityOptions&
       }
     }
   }
-  double total = 0.0;
-  for (float d : nd) total += d;
-  return total / (static_cast<double>(n) * s * s * A.channels);
+  const float per_sample = 1.0f / static_cast<float>(s * s * A.channels);
+  for (float& d : nd) d *= per_sample;
+  return nd;
 }
 
-}  // namespace
+double mean_of(const std::vector<float>& v) {
+  double total = 0.0;
+  for (float d : v) total += d;
+  return total / static_cast<double>(v.size());
+}
 
-Similarity bidirectional_similarity(const Image& source, const Image& output, const SimilarityOptions& o) {
+// Both images as planes at the evaluation scale, checked.
+struct Planes {
+  Plane source, output;
+};
+
+Planes checked_planes(const Image& source, const Image& output, const SimilarityOptions& o) {
   if (o.patch_size < 1 || o.patch_size % 2 == 0)
     throw Error(ErrorKind::usage, "patch size " + std::to_string(o.patch_size) + " must be odd and positive");
   if (source.empty() || output.empty())
@@ -143,17 +155,34 @@ Similarity bidirectional_similarity(const Image& source, const Image& output, co
     throw Error(ErrorKind::usage, "bidirectional similarity needs both images grey or both colour");
   const double scale =
       std::min(1.0, static_cast<double>(o.max_side) / std::max(source.width(), source.height()));
-  const Plane S = to_plane(source, scale);
-  const Plane T = to_plane(output, scale);
-  for (const Plane* p : {&S, &T})
-    if (p->width < o.patch_size || p->height < o.patch_size)
-      throw Error(ErrorKind::usage, "image of " + std::to_string(p->width) + "x" + std::to_string(p->height) +
+  Planes p{to_plane(source, scale), to_plane(output, scale)};
+  for (const Plane* q : {&p.source, &p.output})
+    if (q->width < o.patch_size || q->height < o.patch_size)
+      throw Error(ErrorKind::usage, "image of " + std::to_string(q->width) + "x" + std::to_string(q->height) +
                                         " px (after scaling) is smaller than a " +
                                         std::to_string(o.patch_size) + " px patch");
+  return p;
+}
+
+}  // namespace
+
+Similarity bidirectional_similarity(const Image& source, const Image& output, const SimilarityOptions& o) {
+  const Planes p = checked_planes(source, output, o);
   Similarity sim;
-  sim.coherence = mean_nn_distance(T, S, o, o.seed);
-  sim.completeness = mean_nn_distance(S, T, o, o.seed + 1);
+  sim.coherence = mean_of(nn_distances(p.output, p.source, o, o.seed));
+  sim.completeness = mean_of(nn_distances(p.source, p.output, o, o.seed + 1));
   return sim;
+}
+
+Coherence coherence(const Image& source, const Image& output, const SimilarityOptions& o) {
+  const Planes p = checked_planes(source, output, o);
+  std::vector<float> d = nn_distances(p.output, p.source, o, o.seed);
+  Coherence c;
+  c.mean = mean_of(d);
+  const std::size_t worst = std::max<std::size_t>(1, d.size() / 100);
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(worst), d.end(), std::greater<>());
+  c.worst = mean_of(std::vector<float>(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(worst)));
+  return c;
 }
 
 }  // namespace retarget

@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <string>
 #include <thread>
 
 #include "retarget/error.hpp"
@@ -205,7 +207,7 @@ TEST(Pipeline, MakesTheBackendBesideTheAnalysis) {
   p.run({});
   EXPECT_EQ(made.load(), 1);
   EXPECT_TRUE(other_thread.load());
-  EXPECT_EQ(p.results().note, "made by the test");
+  EXPECT_EQ(p.results().note.rfind("made by the test", 0), 0u) << p.results().note;
   p.set_target(120, 90);
   p.run({});
   EXPECT_EQ(made.load(), 1);  // kept while the choice stands
@@ -268,4 +270,36 @@ TEST(Pipeline, NothingLeftToSynthesizeGivesThePlansResult) {
   EXPECT_EQ(r.result, r.initial);
   EXPECT_EQ(r.result->width(), 110);
   EXPECT_NE(r.note.find("no texture left"), std::string::npos) << r.note;
+}
+
+// Where the plan crops or carves a pure texture its result is already whole, and a synthesis that
+// is less coherent with the photo (similarity.hpp) gives way to it, with a note. With the
+// comparison off, the synthesis is the result.
+TEST(Pipeline, ASynthesisLessCoherentThanItsStartGivesWayToIt) {
+  for (const double tolerance : {1.1, 0.0}) {
+    Pipeline p(retarget::load_photo(retarget::test::sample_path("grass.png")));
+    retarget::PipelineOptions options;
+    options.synthesis_coherence_tolerance = tolerance;
+    p.set_options(options);
+    p.set_method(ResizeMethod::synthesis);
+    p.set_target(250, 500);
+    p.run({});
+    const auto& r = p.results();
+    ASSERT_TRUE(r.synthesis && r.result && r.initial && r.before_merge);
+    if (tolerance > 0) {
+      EXPECT_GT(r.plan_coherence.mean, 0.0);
+      EXPECT_GT(r.synthesis_coherence.mean, r.plan_coherence.mean * tolerance);
+      EXPECT_GT(r.synthesis_coherence.worst * tolerance, r.plan_coherence.worst);
+      EXPECT_TRUE(r.synthesis_discarded);
+      EXPECT_EQ(r.result, r.initial);
+      EXPECT_NE(r.note.find("less coherent than the operator plan's result"), std::string::npos) << r.note;
+    } else {
+      EXPECT_EQ(r.plan_coherence.mean, 0.0);
+      EXPECT_FALSE(r.synthesis_discarded);
+      EXPECT_EQ(r.note.find("less coherent"), std::string::npos) << r.note;
+      ASSERT_EQ(r.result->size_bytes(), r.initial->size_bytes());
+      EXPECT_NE(std::memcmp(r.result->data(), r.initial->data(), r.result->size_bytes()), 0)
+          << "the result is the plan's, not the synthesis";
+    }
+  }
 }

@@ -76,3 +76,23 @@ TEST(Similarity, RejectsTinyAndMismatchedImages) {
   EXPECT_THROW(retarget::bidirectional_similarity(a, Image(4, 4, 3, SampleType::f32)), retarget::Error);
   EXPECT_THROW(retarget::bidirectional_similarity(a, Image(40, 40, 1, SampleType::f32)), retarget::Error);
 }
+
+// The coherence alone is the bidirectional similarity's coherence; its worst patches find a seam
+// (a strip of noise across the crop) that barely moves the mean.
+TEST(Similarity, CoherenceWorstPatchesFindASeam) {
+  const Image a = test_image(160, 80, 8);
+  const Image clean = crop(a, 20, 0, 100, a.height());
+  const auto c = retarget::coherence(a, clean);
+  EXPECT_EQ(c.mean, retarget::bidirectional_similarity(a, clean).coherence);
+  EXPECT_GE(c.worst, c.mean);
+  Image seam = clean;
+  std::mt19937 rng(9);
+  std::normal_distribution<float> n(0.0f, 0.3f);
+  for (int y = 0; y < seam.height(); ++y)
+    for (int x = 50; x < 52; ++x)
+      for (int k = 0; k < 3; ++k) seam.row<float>(y)[3 * x + k] += n(rng);
+  const auto s = retarget::coherence(a, seam);
+  EXPECT_GT(s.worst, 10 * c.worst + 0.01);
+  EXPECT_GT(s.worst, 2 * s.mean);
+  EXPECT_THROW(retarget::coherence(a, Image(4, 4, 3, SampleType::f32)), retarget::Error);
+}

@@ -31,6 +31,7 @@
 #include "retarget/pipeline_stages.hpp"
 #include "retarget/progress.hpp"
 #include "retarget/saliency.hpp"
+#include "retarget/similarity.hpp"
 #include "retarget/smoothing.hpp"
 #include "retarget/strokes.hpp"
 #include "retarget/synthesis.hpp"
@@ -65,6 +66,12 @@ struct PipelineOptions {
   MultiOpOptions multiop;
   SynthesisOptions synthesis;
   MergeOptions merge;
+  // The synthesized result replaces the operator plan's only if its coherence with the photo
+  // (similarity.hpp: how well every output patch matches a photo patch) is at most this multiple
+  // of the plan's, or if it lowers the plan's worst patches (Coherence::worst) by more than that
+  // factor. Where the plan cropped or carved a pure texture, its result is already whole
+  // and the synthesis can only fragment and soften it. 0 = always take the synthesis.
+  double synthesis_coherence_tolerance = 1.1;
 };
 
 // The user's corrections. Masks are photo-sized 1-channel u8 (non-zero = apply) or empty; strokes
@@ -105,6 +112,10 @@ struct PipelineResults {
   std::string backend;                               // the synthesis backend that ran, e.g. "cpu"
   std::string note;                                  // a line for the user, e.g. a backend fallback
   BackendReport backend_report;                      // what the backend said about the synthesis
+  // The merged synthesis and the plan's result, each by its coherence with the photo (zeros = not
+  // compared); synthesis_discarded: the result is the plan's (synthesis_coherence_tolerance).
+  Coherence plan_coherence, synthesis_coherence;
+  bool synthesis_discarded = false;
   TextureTimings texture_ms;
 };
 

@@ -33,4 +33,13 @@ struct Similarity {
 Similarity bidirectional_similarity(const Image& source, const Image& output,
                                     const SimilarityOptions& options = {});
 
+// The coherence half alone, for checking a result against its source: `mean` is
+// Similarity::coherence (the same value for the same options), `worst` the mean of the worst 1% of
+// the output's patches, where a visible seam or broken edge shows even when the mean hides it.
+struct Coherence {
+  double mean = 0.0;
+  double worst = 0.0;
+};
+Coherence coherence(const Image& source, const Image& output, const SimilarityOptions& options = {});
+
 }  // namespace retarget
