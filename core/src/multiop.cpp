@@ -620,6 +620,10 @@ void check_options(const MultiOpOptions& o) {
     fail("energy_weight " + std::to_string(o.energy_weight) + " must be finite and >= 0");
   if (!std::isfinite(o.scale_distortion) || o.scale_distortion < 0.0)
     fail("scale_distortion " + std::to_string(o.scale_distortion) + " must be finite and >= 0");
+  if (!std::isfinite(o.enlarging_structure_significance) || o.enlarging_structure_significance < 0.0 ||
+      o.enlarging_structure_significance > 1.0)
+    fail("enlarging_structure_significance " + std::to_string(o.enlarging_structure_significance) +
+         " is out of range 0..1");
   if (!std::isfinite(o.texture_scale_distortion) || o.texture_scale_distortion < 0.0)
     fail("texture_scale_distortion " + std::to_string(o.texture_scale_distortion) +
          " must be finite and >= 0");
@@ -722,6 +726,19 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
     float* s = significance.row<float>(y);
     const std::uint8_t* k = uncut.empty() ? nullptr : uncut.row<std::uint8_t>(y);
     for (int x = 0; x < w; ++x) s[x] = k && k[x] ? 1.0f : std::min(s[x], 1.0f);
+  }
+  // Enlarging: structure outside the T-region counts more, so that inserted seams pass through
+  // texture, which the synthesis re-creates, rather than duplicate a wheel or a face.
+  const bool enlarging = target_width > w || target_height > h;
+  if (enlarging && !texture.empty() && options.enlarging_structure_significance > 0.0) {
+    const auto raise = static_cast<float>(options.enlarging_structure_significance);
+    for (int y = 0; y < h; ++y) {
+      float* s = significance.row<float>(y);
+      const std::uint8_t* t = texture.row<std::uint8_t>(y);
+      // 0 and 1 keep their meaning (discard, protect); what is raised stays below 1.
+      for (int x = 0; x < w; ++x)
+        if (!t[x] && s[x] > 0.0f && s[x] < 1.0f) s[x] = std::min(s[x] + raise, 254.0f / 255.0f);
+    }
   }
 
   OpPlan plan;

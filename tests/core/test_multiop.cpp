@@ -195,6 +195,36 @@ TEST(MultiOp, ScalingATextureCostsMoreThanScalingPlainContent) {
   EXPECT_THROW(plan(all_texture), Error);
 }
 
+// Enlarging, the structure outside the T-region counts more: seams that would be inserted in its
+// slightly lower significance go into the texture instead. Shrinking is unchanged.
+TEST(MultiOp, EnlargingInsertsSeamsThroughTextureRatherThanStructure) {
+  const int w = 120, h = 60;
+  Image img(w, h, 3, SampleType::u8), left_texture(w, h, 1, SampleType::u8);
+  Image sig = filled(w, h, 0.3f);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      for (int c = 0; c < 3; ++c) img.row<std::uint8_t>(y)[3 * x + c] = 128;
+      left_texture.row<std::uint8_t>(y)[x] = x < w / 2 ? 255 : 0;
+      if (x >= w / 2) sig.row<float>(y)[x] = 0.25f;  // structure, a little less significant
+    }
+  retarget::MultiOpOptions o;
+  // The share of the columns added (removed) that are texture, from the replayed T-mask's middle row.
+  const auto texture_share = [&](int tw) {
+    const OpPlan plan =
+        retarget::plan_retarget(img, sig, Image(), Image(), Image(), left_texture, tw, h, Method::seam, o);
+    const Image out = retarget::apply_plan(plan, left_texture, retarget::Resample::nearest);
+    int t = 0;
+    for (int x = 0; x < out.width(); ++x) t += out.row<std::uint8_t>(h / 2)[x] != 0;
+    return static_cast<double>(t - w / 2) / (tw - w);
+  };
+  EXPECT_GT(texture_share(150), 0.9);
+  EXPECT_LT(texture_share(90), 0.1);  // removal still takes the least significant columns
+  o.enlarging_structure_significance = 0.0;
+  EXPECT_LT(texture_share(150), 0.1);
+  o.enlarging_structure_significance = 2.0;
+  EXPECT_THROW(texture_share(150), Error);
+}
+
 TEST(MultiOp, CostIsNoMoreThanAnySingleOperator) {
   const int w = 90, h = 60;
   const Image img = texture(w, h, 5);

@@ -43,6 +43,12 @@ struct MultiOpOptions {
   // aspect (median 0.99 at 50% width, 0.67 at 0.5), and blind reviewers judging both builds
   // preferred them equally often.
   double texture_scale_distortion = 1.0;
+  // When the plan enlarges an axis, the significance of the pixels outside the T-region (in 0..1,
+  // exclusive) rises by this much, up to 254/255: an inserted seam duplicates what it passes, and
+  // only in texture does the synthesis re-create it, so seams should pass there and not double a
+  // wheel or stretch a face. Blind reviewers judging 16 photos at 150% width with and without it
+  // preferred it on 59% / 55% of the changed sheets; the same raise when shrinking lost (29-38%).
+  double enlarging_structure_significance = 0.15;
   int dominant_colours = 8;  // size of the dominant colour descriptor's palette
 };
 
@@ -75,7 +81,8 @@ OpPlan plan_retarget(const Image& image, const Image& significance, const Image&
 // would rather crop off than squeeze the photo for. Their pixels still count as kept mass, so the
 // crop leaves one out only where that costs less than scaling. Scaling the pixels of `texture`
 // (the T-region, same format, may be empty) costs texture_scale_distortion instead of
-// scale_distortion.
+// scale_distortion, and when an axis grows the other pixels' significance rises by
+// enlarging_structure_significance.
 OpPlan plan_retarget(const Image& image, const Image& significance, const Image& keep, const Image& whole,
                      const Image& droppable, const Image& texture, int target_width, int target_height,
                      Method method, const MultiOpOptions& options = {}, const JobControl& job = {});
