@@ -15,6 +15,8 @@ packages=(
   libglfw3-dev libimgui-dev libepoxy-dev
   # tests and benchmarks
   libgtest-dev libbenchmark-dev xvfb xauth xdotool imagemagick libimage-exiftool-perl
+  # OpenBLAS starts threads before main(): the signal tests must pass beside them
+  libopenblas0-pthread
   # quality benchmarks (tests/bench/*.py)
   python3-opencv
 )

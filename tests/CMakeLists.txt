@@ -21,11 +21,15 @@ gtest_discover_tests(retarget_core_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEO
 file(GLOB RETARGET_CLI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(retarget_cli_tests ${RETARGET_CLI_TEST_SOURCES})
 target_link_libraries(retarget_cli_tests PRIVATE retarget_core GTest::gtest_main PkgConfig::TEST_EXIF nlohmann_json::nlohmann_json)
+# A library that starts a thread before main(), preloaded into the CLI by the signal tests.
+add_library(retarget_early_thread_preload MODULE support/early_thread_preload.cpp)
+target_link_libraries(retarget_early_thread_preload PRIVATE Threads::Threads)
 target_compile_definitions(retarget_cli_tests PRIVATE ${RETARGET_TEST_DEFINITIONS}
-                                                      RETARGET_CLI_PATH="$<TARGET_FILE:retarget>")
+                                                      RETARGET_CLI_PATH="$<TARGET_FILE:retarget>"
+                                                      RETARGET_EARLY_THREAD_PRELOAD="$<TARGET_FILE:retarget_early_thread_preload>")
 target_compile_options(retarget_cli_tests PRIVATE ${RETARGET_WARNINGS})
 target_include_directories(retarget_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # support/
-add_dependencies(retarget_cli_tests retarget)
+add_dependencies(retarget_cli_tests retarget retarget_early_thread_preload)
 if(RETARGET_CUDA_ENABLED)
   target_compile_definitions(retarget_cli_tests PRIVATE RETARGET_HAVE_CUDA=1)
 endif()

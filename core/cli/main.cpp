@@ -1,12 +1,18 @@
 // `retarget`: the command-line front end. Parses options, runs the command on the main thread with
-// a stop_token that a SIGINT watcher thread triggers, and maps errors to exit codes:
+// a stop_token that SIGINT and SIGTERM trigger (SignalStop), and maps errors to exit codes:
 // 0 success, 2 usage error, 3 bad input (unreadable/corrupt/unsupported/too large image, impossible
-// size), 4 internal error (including failed writes), 130 interrupted.
+// size), 4 internal error (including failed writes), 130 interrupted (SIGINT), 143 terminated
+// (SIGTERM).
+#include <fcntl.h>
 #include <signal.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <atomic>
+#include <cerrno>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <stop_token>
 #include <string>
 #include <thread>
@@ -24,7 +30,8 @@ namespace {
 constexpr int kExitUsage = 2;
 constexpr int kExitBadInput = 3;
 constexpr int kExitInternal = 4;
-constexpr int kExitInterrupted = 130;
+constexpr int kExitInterrupted = 130;  // 128 + SIGINT
+constexpr int kExitTerminated = 143;   // 128 + SIGTERM
 
 std::string version_text() {
   std::string text = std::string("retarget ") + RETARGET_VERSION;
@@ -38,30 +45,61 @@ std::string version_text() {
   return text;
 }
 
-// Blocks SIGINT/SIGTERM in every thread and turns them into a stop request from one watcher
-// thread (sigwait), so no work happens inside a signal handler.
+// SIGINT and SIGTERM become a stop request. The handler is installed for the whole process
+// (sigaction), so it runs on whichever thread the kernel picks, including threads that libraries
+// such as OpenBLAS start before main() with the signals unblocked; all it does is write the
+// signal's number to a pipe, which a watcher thread reads to request the stop. A second signal
+// during the cleanup lands in the pipe too and changes nothing. SIGXFSZ is ignored, so a write
+// past the file-size limit fails with EFBIG and the atomic writers remove their temporary file.
 class SignalStop {
  public:
   SignalStop() {
-    sigemptyset(&set_);
-    sigaddset(&set_, SIGINT);
-    sigaddset(&set_, SIGTERM);
-    sigaddset(&set_, SIGUSR2);  // our own wake-up call at exit
-    pthread_sigmask(SIG_BLOCK, &set_, nullptr);
-    watcher_ = std::jthread([this](std::stop_token) {
-      int sig = 0;
-      if (sigwait(&set_, &sig) == 0 && sig != SIGUSR2) source_.request_stop();
+    if (pipe2(pipe_, O_CLOEXEC) != 0 || fcntl(pipe_[1], F_SETFL, O_NONBLOCK) != 0) {
+      std::perror("retarget: signal pipe");
+      std::exit(kExitInternal);
+    }
+    write_end_ = pipe_[1];
+    watcher_ = std::jthread([this] {
+      unsigned char sig = 0;
+      ssize_t n = 0;
+      while ((n = read(pipe_[0], &sig, 1)) < 0 && errno == EINTR) {
+      }
+      if (n == 1 && sig != kWake) {
+        signal_ = sig;
+        source_.request_stop();
+      }
     });
+    struct sigaction action {};
+    action.sa_handler = on_signal;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = SA_RESTART;
+    sigaction(SIGINT, &action, nullptr);
+    sigaction(SIGTERM, &action, nullptr);
+    std::signal(SIGXFSZ, SIG_IGN);
   }
   ~SignalStop() {
-    // Wake the watcher with the signal it treats as "exit" so the jthread can be joined.
-    pthread_kill(watcher_.native_handle(), SIGUSR2);
+    const unsigned char wake = kWake;
+    if (write(pipe_[1], &wake, 1) != 1) watcher_.detach();  // the pipe is full of signals: leave it
+    if (watcher_.joinable()) watcher_.join();
   }
+  SignalStop(const SignalStop&) = delete;
+  SignalStop& operator=(const SignalStop&) = delete;
+
   std::stop_token token() const { return source_.get_token(); }
-  bool interrupted() const { return source_.stop_requested(); }
+  // The signal that asked to stop (SIGINT or SIGTERM), 0 while none did.
+  int signal() const { return signal_.load(); }
 
  private:
-  sigset_t set_{};
+  static constexpr unsigned char kWake = 0;  // no signal has number 0
+  static void on_signal(int sig) {
+    const int saved = errno;
+    const auto byte = static_cast<unsigned char>(sig);
+    [[maybe_unused]] const ssize_t n = write(write_end_, &byte, 1);  // a full pipe already says stop
+    errno = saved;
+  }
+  static inline volatile sig_atomic_t write_end_ = -1;
+  int pipe_[2] = {-1, -1};
+  std::atomic<int> signal_{0};
   std::stop_source source_;
   std::jthread watcher_;
 };
@@ -115,6 +153,7 @@ CLI::App* add_eval_command(CLI::App& app, retarget::cli::EvalOptions& ev) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  SignalStop signals;  // first: a signal during start-up asks to stop too
   retarget::cli::RetargetOptions opt;
   retarget::cli::InputOptions analyze_opt;
   std::string width, height;
@@ -167,7 +206,6 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
 
-  SignalStop signals;
   try {
     retarget::JobControl job;
     job.stop = signals.token();
@@ -186,9 +224,9 @@ int main(int argc, char** argv) {
     retarget::cli::run_retarget(opt, backends, job);
     return 0;
   } catch (const retarget::Error& e) {
-    if (e.kind() == retarget::ErrorKind::cancelled || signals.interrupted()) {
+    if (e.kind() == retarget::ErrorKind::cancelled || signals.signal() != 0) {
       std::fprintf(stderr, "%sretarget: interrupted, nothing written\n", isatty(2) ? "\n" : "");
-      return kExitInterrupted;
+      return signals.signal() == SIGTERM ? kExitTerminated : kExitInterrupted;
     }
     std::fprintf(stderr, "retarget: %s\n", e.what());
     return exit_code_for(e);

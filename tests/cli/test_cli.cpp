@@ -315,8 +315,12 @@ TEST_F(CliTest, HelpAndVersion) {
   EXPECT_EQ(r.exit_code, 0);
 }
 
-TEST_F(CliTest, SigintStopsWithinASecondAndWritesNothing) {
-  // A large enlargement by seam insertion runs for several seconds: interrupt it early.
+// SIGINT and SIGTERM stop a long job with 130 and 143, writing nothing, also when a library has
+// started a thread before main() that leaves the signals unblocked (the preloaded library, as
+// OpenBLAS's pthread build does) and when a second signal arrives during the cleanup. Prompt means
+// long before the job would have ended: the uninterrupted run is measured first, so a loaded
+// machine slows both alike.
+TEST_F(CliTest, SignalsStopPromptlyAndWriteNothing) {
   const auto big = path("big.png");
   auto r = run({(kSamples / "dandelions.jpg").string(), "-o", big.string(), "--width", "400%", "--height",
                 "400%", "--method", "scale", "-q"});
@@ -327,13 +331,79 @@ TEST_F(CliTest, SigintStopsWithinASecondAndWritesNothing) {
   retarget::Image flat(bigp.pixels.width(), bigp.pixels.height(), 1, retarget::SampleType::u8);
   std::fill_n(reinterpret_cast<unsigned char*>(flat.data()), flat.size_bytes(), 128);
   retarget::save_png(path("sig.png"), flat);
-  r = run({big.string(), "-o", out.string(), "--width", "40%", "--method", "seam", "--significance",
-           path("sig.png").string(), "-q"},
-          700);
-  EXPECT_EQ(r.exit_code, 130) << r.err;
-  EXPECT_LT(r.seconds, 0.7 + 1.0);
-  EXPECT_FALSE(fs::exists(out));
-  for (const auto& f : files()) EXPECT_TRUE(f == "big.png" || f == "sig.png") << "left behind: " << f;
+  const std::vector<std::string> args{big.string(),
+                                      "-o",
+                                      out.string(),
+                                      "--width",
+                                      "40%",
+                                      "--method",
+                                      "seam",
+                                      "--significance",
+                                      path("sig.png").string(),
+                                      "-q"};
+  const auto whole = run(args);
+  ASSERT_EQ(whole.exit_code, 0) << whole.err;
+  fs::remove(out);
+  const int at_ms = static_cast<int>(whole.seconds * 1000 / 5);
+  const std::string early = std::string("LD_PRELOAD=") + RETARGET_EARLY_THREAD_PRELOAD;
+  struct Case {
+    const char* name;
+    cli_test::RunOptions options;
+    int exit_code;
+  };
+  const std::vector<Case> cases{
+      {"SIGINT", {{{SIGINT, at_ms}}, {}}, 130},
+      {"SIGTERM", {{{SIGTERM, at_ms}}, {}}, 143},
+      {"SIGINT beside an early thread", {{{SIGINT, at_ms}}, {early}}, 130},
+      {"SIGTERM beside an early thread", {{{SIGTERM, at_ms}}, {early}}, 143},
+      {"two SIGINTs", {{{SIGINT, at_ms}, {SIGINT, at_ms + 20}}, {early}}, 130},
+  };
+  for (const Case& c : cases) {
+    r = run(args, c.options);
+    EXPECT_EQ(r.killed_by, 0) << c.name;
+    EXPECT_EQ(r.exit_code, c.exit_code) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find("interrupted, nothing written"), std::string::npos) << c.name << ": " << r.err;
+    const double remaining = whole.seconds - at_ms / 1000.0;
+    EXPECT_LT(r.seconds - at_ms / 1000.0, 0.5 * remaining) << c.name << " did not stop promptly";
+    EXPECT_FALSE(fs::exists(out)) << c.name;
+    for (const auto& f : files()) EXPECT_TRUE(f == "big.png" || f == "sig.png") << c.name << " left " << f;
+  }
+}
+
+// Writing past the file-size limit (a shell's `ulimit -f`) is a write failure like a full disk:
+// one line, exit 4, no partial or temporary file, and an existing output is left as it was.
+TEST_F(CliTest, AFileSizeLimitIsAWriteErrorAndLeavesNothing) {
+  const auto out = path("out.png");
+  cli_test::RunOptions limited;
+  limited.file_size_limit = 64 * 1024;
+  const std::vector<std::string> args{(kSamples / "dandelions.jpg").string(),
+                                      "-o",
+                                      out.string(),
+                                      "--width",
+                                      "400%",
+                                      "--method",
+                                      "scale",
+                                      "-q"};
+  auto r = run(args, limited);
+  EXPECT_EQ(r.killed_by, 0) << "killed by signal " << r.killed_by;
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_EQ(cli_test::line_count(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("File too large"), std::string::npos) << r.err;
+  EXPECT_TRUE(files().empty()) << "left " << files().front();
+  // An earlier result survives a failed overwrite.
+  { std::ofstream(out) << "earlier"; }
+  std::vector<std::string> again = args;
+  again.push_back("--overwrite");
+  r = run(again, limited);
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_EQ(read_file(out), "earlier");
+  EXPECT_EQ(files().size(), 1u);
+  // The report and the plan are written the same way.
+  r = run({(kSamples / "coffee.jpg").string(), "-o", path("small.jpg").string(), "--width", "50%", "--method",
+           "seam", "--report", path("report.json").string(), "-q"},
+          cli_test::RunOptions{{}, {}, 0});
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_EQ(files().size(), 1u) << "left " << files().back();
 }
 
 // ---- retarget eval ----------------------------------------------------------------------------
