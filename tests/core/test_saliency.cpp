@@ -17,6 +17,7 @@
 #include "retarget/image.hpp"
 #include "retarget/io.hpp"
 #include "retarget/saliency.hpp"
+#include "support/cpu_time.hpp"
 #include "support/images.hpp"
 #include "support/samples.hpp"
 
@@ -217,15 +218,16 @@ TEST(Saliency, StopsWhenCancelled) {
   stop.request_stop();
   retarget::JobControl job;
   job.stop = stop.get_token();
-  const auto start = std::chrono::steady_clock::now();
+  const double cpu0 = retarget::test::process_cpu_ms();
   try {
     retarget::saliency_significance(grass, full_mask(grass.width(), grass.height()), {}, job);
     FAIL() << "a cancelled job ran to the end";
   } catch (const retarget::Error& e) {
     EXPECT_EQ(e.kind(), retarget::ErrorKind::cancelled);
   }
-  // Promptly: the stop is seen before any SLIC run starts.
-  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::milliseconds(100));
+  // Promptly: the stop is seen before any SLIC run starts (processor time, which load does not
+  // inflate; one SLIC run costs several times this).
+  EXPECT_LT(retarget::test::process_cpu_ms() - cpu0, 100.0);
 }
 
 TEST(Saliency, RejectsBadInput) {

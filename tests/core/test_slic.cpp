@@ -15,6 +15,7 @@
 
 #include "retarget/error.hpp"
 #include "retarget/slic.hpp"
+#include "support/cpu_time.hpp"
 
 namespace retarget {
 namespace {
@@ -204,9 +205,11 @@ TEST(Slic, StopsWithinAnIteration) {
 
   std::stop_source stop;
   std::chrono::steady_clock::time_point stopped_at;
+  double stopped_cpu_ms = 0;
   std::jthread canceller([&] {
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
     stopped_at = std::chrono::steady_clock::now();
+    stopped_cpu_ms = retarget::test::process_cpu_ms();
     stop.request_stop();
   });
   bool cancelled = false;
@@ -217,11 +220,15 @@ TEST(Slic, StopsWithinAnIteration) {
     cancelled = e.kind() == ErrorKind::cancelled;
   }
   const auto returned_at = std::chrono::steady_clock::now();
+  const double returned_cpu_ms = retarget::test::process_cpu_ms();
   canceller.join();
   EXPECT_TRUE(cancelled);
   const double latency = std::chrono::duration<double, std::milli>(returned_at - stopped_at).count();
-  EXPECT_LT(latency, 1000.0);  // an iteration, with room for a loaded machine; 1000 would take minutes
-  std::printf("slic stop latency %.1f ms\n", latency);
+  // About an iteration of work after the request, as processor time, which a loaded machine does
+  // not inflate (1000 iterations would take minutes).
+  EXPECT_LT(returned_cpu_ms - stopped_cpu_ms, 1000.0);
+  std::printf("slic stop latency %.1f ms (%.1f ms of processor time)\n", latency,
+              returned_cpu_ms - stopped_cpu_ms);
 }
 
 }  // namespace

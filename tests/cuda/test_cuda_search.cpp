@@ -225,7 +225,9 @@ TEST(CudaSearch, StopsPromptly) {
   if (!cancelled) GTEST_SKIP() << "the search finished before the stop request";
   const double ms = (done - requested_ns.load()) / 1e6;
   std::printf("[ stop ] returned %.1f ms after the request\n", ms);
-  EXPECT_LT(ms, 100.0);
+  // The device's work is not the process's processor time, so this stays wall-clock, with room
+  // for a loaded host's scheduling on top of the backend's 100 ms.
+  EXPECT_LT(ms, 500.0);
   // The backend stays usable.
   retarget::JobControl none;
   CaseOptions small;

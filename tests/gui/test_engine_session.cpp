@@ -8,6 +8,7 @@
 
 #include "engine_session.hpp"
 #include "retarget/io.hpp"
+#include "support/cpu_time.hpp"
 #include "support/samples.hpp"
 
 namespace {
@@ -121,13 +122,14 @@ TEST(EngineSession, CancelStopsAndReportsCancelled) {
   std::this_thread::sleep_for(std::chrono::milliseconds(30));
   s.cancel();
   EXPECT_FALSE(s.busy());
-  const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = retarget::test::process_cpu_ms();
   wait_idle(s);
   // The worker's events of this generation settle as cancelled (or finished, if it was quicker).
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   s.poll();
   EXPECT_TRUE(s.state().status == EngineStatus::cancelled || s.state().status == EngineStatus::finished);
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(2));
+  // The work done after the cancel, as processor time (wall-clock time grows with the load).
+  EXPECT_LT(retarget::test::process_cpu_ms() - cpu0, 2000.0);
 }
 
 TEST(EngineSession, FailedJobCarriesTheEngineMessage) {
