@@ -18,6 +18,7 @@ set_property(CACHE RETARGET_WITH_GUI PROPERTY STRINGS ON OFF AUTO)
 option(RETARGET_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(RETARGET_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(RETARGET_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RETARGET_FUZZ "Build the libFuzzer programs of tests/fuzz (needs clang)" OFF)
 option(RETARGET_WERROR "Treat compiler warnings in our C++ code as errors (CI's second build)" OFF)
 
 set(RETARGET_WARNINGS -Wall -Wextra -Wpedantic)
@@ -27,6 +28,10 @@ endif()
 if(RETARGET_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(RETARGET_FUZZ)
+  # Coverage instrumentation everywhere; only the fuzz programs link libFuzzer's main().
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(Threads REQUIRED)

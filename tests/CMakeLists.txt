@@ -67,3 +67,5 @@ endif()
 if(RETARGET_GUI_ENABLED)
   add_subdirectory(gui)
 endif()
+
+add_subdirectory(fuzz)

@@ -260,23 +260,20 @@ FileFormat format_from_extension(const std::filesystem::path& path) {
                                     " (use .jpg, .png, .tif or .webp)");
 }
 
-Photo load_photo(const std::filesystem::path& path, const LoadOptions& options) {
-  const std::string name = path.string();
+Photo decode_photo(std::vector<std::uint8_t> file, const std::string& name, const LoadOptions& options) {
   detail::Decoded decoded;
   try {
-    FileFormat format;
-    {
-      const Bytes file = read_input(path, name);
-      const auto sniffed = sniff(file.data(), file.size());
-      if (!sniffed) fail(ErrorKind::bad_input, name, kNotAnImage);
-      format = *sniffed;
-      switch (format) {
-        case FileFormat::jpeg: decoded = detail::decode_jpeg(name, file, options); break;
-        case FileFormat::png: decoded = detail::decode_png(name, file, options); break;
-        case FileFormat::tiff: decoded = detail::decode_tiff(name, file, options); break;
-        case FileFormat::webp: decoded = detail::decode_webp(name, file, options); break;
-      }
-    }  // the encoded bytes are released before the orientation needs a second pixel buffer
+    const auto sniffed = sniff(file.data(), file.size());
+    if (!sniffed) fail(ErrorKind::bad_input, name, kNotAnImage);
+    const FileFormat format = *sniffed;
+    switch (format) {
+      case FileFormat::jpeg: decoded = detail::decode_jpeg(name, file, options); break;
+      case FileFormat::png: decoded = detail::decode_png(name, file, options); break;
+      case FileFormat::tiff: decoded = detail::decode_tiff(name, file, options); break;
+      case FileFormat::webp: decoded = detail::decode_webp(name, file, options); break;
+    }
+    // The encoded bytes are released before the orientation needs a second pixel buffer.
+    Bytes().swap(file);
     decoded.photo.format = format;
     if (options.apply_orientation && decoded.orientation >= 2 && decoded.orientation <= 8) {
       Image& px = decoded.photo.pixels;
@@ -289,6 +286,17 @@ Photo load_photo(const std::filesystem::path& path, const LoadOptions& options) 
     fail(ErrorKind::bad_input, name, "not enough memory to decode it");
   }
   return std::move(decoded.photo);
+}
+
+Photo load_photo(const std::filesystem::path& path, const LoadOptions& options) {
+  const std::string name = path.string();
+  Bytes file;
+  try {
+    file = read_input(path, name);
+  } catch (const std::bad_alloc&) {
+    fail(ErrorKind::bad_input, name, "not enough memory to decode it");
+  }
+  return decode_photo(std::move(file), name, options);
 }
 
 void save_photo(const std::filesystem::path& path, const Photo& photo, const SaveOptions& options) {
@@ -355,10 +363,10 @@ void save_png(const std::filesystem::path& path, const Image& image) {
                         true);
 }
 
-Image load_map(const std::filesystem::path& path, const LoadOptions& options) {
-  LoadOptions raw = options;
-  raw.apply_orientation = false;  // maps are in stored pixel coordinates
-  Photo photo = load_photo(path, raw);
+namespace {
+
+// A photo as a 1-channel 8-bit map: colour averaged, alpha ignored.
+Image as_map(Photo photo) {
   Image& src = photo.pixels;
   if (src.channels() == 1 && src.type() == SampleType::u8) return std::move(src);
   Image out(src.width(), src.height(), 1, SampleType::u8);
@@ -384,6 +392,20 @@ Image load_map(const std::filesystem::path& path, const LoadOptions& options) {
     }
   }
   return out;
+}
+
+}  // namespace
+
+Image decode_map(std::vector<std::uint8_t> file, const std::string& name, const LoadOptions& options) {
+  LoadOptions raw = options;
+  raw.apply_orientation = false;  // maps are in stored pixel coordinates
+  return as_map(decode_photo(std::move(file), name, raw));
+}
+
+Image load_map(const std::filesystem::path& path, const LoadOptions& options) {
+  LoadOptions raw = options;
+  raw.apply_orientation = false;  // maps are in stored pixel coordinates
+  return as_map(load_photo(path, raw));
 }
 
 }  // namespace retarget

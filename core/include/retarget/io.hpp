@@ -46,6 +46,10 @@ FileFormat format_from_extension(const std::filesystem::path& path);
 // for declared sizes above options.max_pixels (checked before any pixel buffer is allocated).
 Photo load_photo(const std::filesystem::path& path, const LoadOptions& options = {});
 
+// The same for a file already in memory (its bytes are released before the orientation is
+// applied); `name` stands for the file in error messages.
+Photo decode_photo(std::vector<std::uint8_t> file, const std::string& name, const LoadOptions& options = {});
+
 // Writes a photo in the format of the path's extension, carrying photo.icc and photo.exif over
 // (EXIF orientation set to 1 and pixel dimensions updated to the image's). Converts what the
 // format cannot hold: 16-bit to 8-bit for JPEG and WebP, alpha dropped for JPEG. The file is written
@@ -67,6 +71,8 @@ void save_png(const std::filesystem::path& path, const Image& image);
 // Reads a PNG/JPEG/TIFF/WebP as a single-channel 8-bit map (colour is averaged, alpha ignored):
 // significance maps and user masks. Orientation is not applied (maps are in pixel coordinates).
 Image load_map(const std::filesystem::path& path, const LoadOptions& options = {});
+// The same for a file already in memory.
+Image decode_map(std::vector<std::uint8_t> file, const std::string& name, const LoadOptions& options = {});
 
 std::string to_string(FileFormat format);
 
