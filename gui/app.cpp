@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -192,6 +193,7 @@ bool App::init(std::string& error) {
     recent_file_ = *dir / "recent.json";
     recent_.load(*recent_file_);
   }
+  if (auto dir = recovery_dir(std::getenv("XDG_STATE_HOME"), std::getenv("HOME"))) recovery_.emplace(*dir);
 
   if (args_.session) {
     open_path(*args_.session);
@@ -319,6 +321,7 @@ void App::frame() {
   CommandQueue queue;
   queue.swap(commands_);
   for (Command& c : queue) execute(c);
+  autosave();
   submit_if_needed();
   update_textures();
 
@@ -525,6 +528,7 @@ void App::execute(Command& c) {
                                        "saves the session.)",
                                    std::move(yes), "Open");
                    } else {
+                     if (o.discard_changes) drop_recovery();
                      open_path(o.path);
                    }
                  },
@@ -606,7 +610,19 @@ void App::execute(Action a) {
     case Action::tool_protect: editor_.brush.tool = StrokeTool::protect; break;
     case Action::tool_discard: editor_.brush.tool = StrokeTool::discard; break;
     case Action::quit: request_quit(); break;
-    case Action::quit_discarding_changes: quit_ = true; break;
+    case Action::quit_discarding_changes:
+      drop_recovery();
+      quit_ = true;
+      break;
+    case Action::restore_recovered:
+      if (doc_ && recovered_) {
+        restore_session(*doc_, *recovered_);
+        std::printf("retarget-studio: restored %zu stroke(s) of unsaved changes\n",
+                    doc_->history.undo_steps());
+        std::fflush(stdout);
+        recovered_.reset();
+      }
+      break;
   }
 }
 
@@ -705,6 +721,8 @@ void App::poll_tasks() {
         args_.backend.reset();
       }
       last_params_ = doc_->params();
+      autosaved_.clear();
+      offer_recovery();
       overlay_ = {};
       editor_.fit_pending = true;
       remember_recent(doc_->session_path ? *doc_->session_path : doc_->photo_path);
@@ -760,6 +778,7 @@ void App::save_session(const std::filesystem::path& path, bool overwrite) {
     retarget::save_session(path, to_session(*doc_), overwrite);
     doc_->session_path = path;
     doc_->mark_saved();
+    drop_recovery();
     notice_ = "Saved session " + path.string();
     notice_at_ = std::chrono::steady_clock::now();
     remember_recent(path);
@@ -768,6 +787,70 @@ void App::save_session(const std::filesystem::path& path, bool overwrite) {
   } catch (const std::exception& e) {
     messages_.error("Cannot save the session", e.what());
   }
+}
+
+void App::autosave() {
+  if (!recovery_ || !doc_) return;
+  if (recovered_) {
+    // On offer: nothing overwrites it. Declined (the question closed without a restore): the
+    // file stays until this document has changes of its own.
+    if (!messages_.open()) recovered_.reset();
+    return;
+  }
+  if (!doc_->modified()) {
+    if (!autosaved_.empty()) drop_recovery();
+    return;
+  }
+  const retarget::Session session = to_session(*doc_);
+  std::string json = retarget::session_to_json(session);
+  if (json == autosaved_) return;
+  if (std::string err = recovery_->save(doc_->photo_path, session); !err.empty()) {
+    if (!autosave_failed_)
+      std::fprintf(stderr, "retarget-studio: cannot keep a recovery copy of the unsaved changes: %s\n",
+                   err.c_str());
+    autosave_failed_ = true;
+    return;
+  }
+  autosave_failed_ = false;
+  autosaved_ = std::move(json);
+}
+
+void App::offer_recovery() {
+  recovered_.reset();
+  if (!recovery_ || !doc_ || scripted()) return;  // nobody is there to answer
+  std::optional<retarget::Session> found = recovery_->load(doc_->photo_path);
+  if (!found) return;
+  if (retarget::session_to_json(*found) == retarget::session_to_json([&] {
+        retarget::Session now = to_session(*doc_);
+        now.photo = found->photo;
+        return now;
+      }())) {
+    drop_recovery();  // nothing more than what was opened
+    return;
+  }
+  std::error_code ec;
+  const auto when = std::filesystem::last_write_time(recovery_->path_for(doc_->photo_path), ec);
+  std::string at;
+  if (!ec) {
+    const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::file_clock::to_sys(when));
+    char buf[32];
+    if (std::strftime(buf, sizeof buf, " from %Y-%m-%d %H:%M", std::localtime(&t))) at = buf;
+  }
+  messages_.ask("Unsaved changes to " + doc_->photo_path.filename().string() + at + " (" +
+                    std::to_string(found->strokes.size()) +
+                    " stroke(s)) were kept when the editor last closed without saving them. Restore them? "
+                    "(Cancel keeps the recovery copy until you change this photo.)",
+                Action::restore_recovered, "Restore", true);
+  std::printf("retarget-studio: found unsaved changes (%zu stroke(s)) in %s\n", found->strokes.size(),
+              recovery_->path_for(doc_->photo_path).string().c_str());
+  std::fflush(stdout);
+  recovered_ = std::move(found);
+}
+
+void App::drop_recovery() {
+  if (recovery_ && doc_) recovery_->remove(doc_->photo_path);
+  autosaved_.clear();
+  recovered_.reset();
 }
 
 void App::start_export(const std::filesystem::path& path, int quality, bool overwrite) {

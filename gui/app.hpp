@@ -38,6 +38,7 @@
 #include "panels/tools_panel.hpp"
 #include "panels/view_panel.hpp"
 #include "recent_files.hpp"
+#include "recovery.hpp"
 #include "shortcuts.hpp"
 
 struct GLFWwindow;
@@ -83,6 +84,11 @@ class App {
   void open_path(const std::filesystem::path& path);
   void start_load(LoadRequest request);
   void save_session(const std::filesystem::path& path, bool overwrite);
+  // Crash recovery (recovery.hpp): after every change the unsaved state goes to the photo's
+  // recovery file, which goes once nothing is unsaved; a document opened with one asks first.
+  void autosave();
+  void offer_recovery();
+  void drop_recovery();
   void start_export(const std::filesystem::path& path, int quality, bool overwrite);
   void poll_tasks();
   void remember_recent(const std::filesystem::path& path);
@@ -142,6 +148,10 @@ class App {
   CommandQueue commands_;
   RecentFiles recent_;
   std::optional<std::filesystem::path> recent_file_;
+  std::optional<RecoveryStore> recovery_;
+  std::string autosaved_;  // the session last written to the recovery file, as JSON; empty = none
+  std::optional<retarget::Session> recovered_;  // on offer: autosave waits until it is taken or declined
+  bool autosave_failed_ = false;                // reported once
   std::optional<std::filesystem::path> last_export_path_;
   int export_quality_ = 95;
   std::string notice_;  // last file operation, for the status line

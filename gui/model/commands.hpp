@@ -36,6 +36,7 @@ enum class Action {
   tool_discard,
   quit,                     // asks first when there are unsaved strokes or settings
   quit_discarding_changes,  // the user said so
+  restore_recovered,        // the unsaved changes recovered after a crash, on offer
 };
 
 struct OpenPath {  // a photo, or a session when it ends in .json

@@ -1,6 +1,8 @@
 // Document: session conversion and bookkeeping (see document.hpp).
 #include "document.hpp"
 
+#include <algorithm>
+#include <span>
 #include <utility>
 
 namespace studio {
@@ -54,6 +56,19 @@ retarget::Session to_session(const Document& doc) {
   return s;
 }
 
+namespace {
+
+bool same_stroke(const retarget::Stroke& a, const retarget::Stroke& b) {
+  if (a.tool != b.tool || a.radius != b.radius || a.hardness != b.hardness ||
+      a.points.size() != b.points.size())
+    return false;
+  for (std::size_t i = 0; i < a.points.size(); ++i)
+    if (a.points[i].x != b.points[i].x || a.points[i].y != b.points[i].y) return false;
+  return true;
+}
+
+}  // namespace
+
 void apply_session(Document& doc, const retarget::Session& s) {
   // Parse first: a bad name throws before anything changed.
   const retarget::ResizeMethod method = retarget::parse_resize_method(s.method);
@@ -66,6 +81,26 @@ void apply_session(Document& doc, const retarget::Session& s) {
   doc.backend = backend;
   doc.seed = s.seed;
   doc.mark_saved();
+}
+
+void restore_session(Document& doc, const retarget::Session& s) {
+  const retarget::ResizeMethod method = retarget::parse_resize_method(s.method);
+  const retarget::BackendChoice backend = retarget::parse_backend(s.backend);
+  const std::span<const retarget::Stroke> loaded = doc.history.applied();
+  const bool on_top = s.strokes.size() >= loaded.size() &&
+                      std::equal(loaded.begin(), loaded.end(), s.strokes.begin(), same_stroke);
+  if (on_top) {
+    for (std::size_t i = loaded.size(); i < s.strokes.size(); ++i) doc.history.push(s.strokes[i]);
+  } else {
+    doc.history.reset(s.strokes);
+    doc.history.mark_unsaved();
+  }
+  const int w = s.target_width > 0 ? s.target_width : doc.photo_width();
+  const int h = s.target_height > 0 ? s.target_height : doc.photo_height();
+  doc.target.set_pixels(w, h);
+  doc.method = method;
+  doc.backend = backend;
+  doc.seed = s.seed;
 }
 
 }  // namespace studio

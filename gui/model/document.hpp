@@ -62,5 +62,9 @@ retarget::Session to_session(const Document& doc);
 // history, the target is taken in pixels (0 = the photo's size), method/backend/seed as stored.
 // Validation happened in retarget::load_session; the caller applies only a session that loaded.
 void apply_session(Document& doc, const retarget::Session& session);
+// Applies a recovered session (recovery.hpp) to the document as loaded, which stays the saved
+// state: when the recovered strokes begin with the loaded ones, the rest become undoable steps on
+// top of them; otherwise they replace the history. Either way the document is modified until saved.
+void restore_session(Document& doc, const retarget::Session& session);
 
 }  // namespace studio

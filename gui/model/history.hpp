@@ -39,6 +39,9 @@ class StrokeHistory {
   // "Saved" bookkeeping for the title bar's modified marker: the state is modified when the
   // applied strokes differ from those at the last mark_saved() (undoing back to it is unmodified).
   void mark_saved();
+  // The saved state is none of this history's (a recovered session replaced what was loaded):
+  // modified until the next mark_saved().
+  void mark_unsaved() { saved_state_ = kNoState; }
   bool modified() const;
 
   // Identifies the applied strokes exactly: every pushed stroke gets a new id and a state is the
@@ -56,6 +59,7 @@ class StrokeHistory {
   std::uint64_t next_id_ = 1;
   std::uint64_t revision_ = 0;
   std::uint64_t saved_state_ = 0;
+  static constexpr std::uint64_t kNoState = ~std::uint64_t{0};  // ids count up from 1
 };
 
 }  // namespace studio

@@ -11,8 +11,8 @@ void MessageBox::error(std::string title, std::string text) {
   errors_.push_back({std::move(title), std::move(text)});
 }
 
-void MessageBox::ask(std::string question, Command on_yes, std::string yes_label) {
-  question_ = Question{std::move(question), std::move(yes_label), std::move(on_yes)};
+void MessageBox::ask(std::string question, Command on_yes, std::string yes_label, bool enter_is_yes) {
+  question_ = Question{std::move(question), std::move(yes_label), std::move(on_yes), enter_is_yes};
 }
 
 void MessageBox::draw(CommandQueue& out) {
@@ -44,7 +44,8 @@ void MessageBox::draw(CommandQueue& out) {
       ImGui::PushTextWrapPos(600);
       ImGui::TextUnformatted(question_->text.c_str());
       ImGui::PopTextWrapPos();
-      if (ImGui::Button(question_->yes.c_str(), ImVec2(120, 0))) {
+      if (ImGui::Button(question_->yes.c_str(), ImVec2(120, 0)) ||
+          (question_->enter_is_yes && ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Enter)))) {
         post(out, std::move(question_->on_yes));
         question_.reset();
         ImGui::CloseCurrentPopup();

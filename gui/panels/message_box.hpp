@@ -14,7 +14,9 @@ namespace studio {
 class MessageBox {
  public:
   void error(std::string title, std::string text);
-  void ask(std::string question, Command on_yes, std::string yes_label = "Replace");
+  // Enter answers yes where `enter_is_yes` (only where yes loses nothing).
+  void ask(std::string question, Command on_yes, std::string yes_label = "Replace",
+           bool enter_is_yes = false);
   bool open() const { return !errors_.empty() || question_.has_value(); }
   void draw(CommandQueue& out);
 
@@ -25,6 +27,7 @@ class MessageBox {
   struct Question {
     std::string text, yes;
     Command on_yes;
+    bool enter_is_yes = false;
   };
   std::deque<Message> errors_;
   std::optional<Question> question_;

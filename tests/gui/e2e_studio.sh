@@ -31,7 +31,8 @@ fi
 
 # ---- inside Xvfb ------------------------------------------------------------------------------
 studio=$2 work=$3
-export XDG_CONFIG_HOME="$work/config"  # keep the user's recent-files list out of it
+# Keep the user's recent files and recovery copies out of it (one folder, first in the file browser).
+export XDG_CONFIG_HOME="$work/config" XDG_STATE_HOME="$work/config/state"
 fail() { echo "FAIL: $*"; exit 1; }
 t0=$(date +%s)
 elapsed() { echo $(( $(date +%s) - t0 )); }

@@ -1,0 +1,98 @@
+#!/bin/bash
+# Crash recovery, end to end: starts retarget-studio under Xvfb on a copy of a sample photo,
+# paints a stroke with real pointer events, waits for the recovery copy, kills the editor with
+# SIGKILL, starts it again on the same photo, accepts the offer to restore (Enter), saves the
+# session (Ctrl+S) and checks that the stroke is in it and the recovery copy is gone.
+#
+#   e2e_recovery.sh STUDIO SAMPLE      (ctest runs it; exit 77 = skipped: tools missing)
+set -euo pipefail
+
+if [[ "${1:-}" != "--inner" ]]; then
+  studio=$1 sample=$2
+  for tool in xvfb-run xdotool; do
+    command -v "$tool" >/dev/null || { echo "SKIP: $tool not installed"; exit 77; }
+  done
+  [[ -x "$studio" ]] || { echo "FAIL: $studio is not built"; exit 1; }
+  work=$(mktemp -d "${TMPDIR:-/tmp}/retarget-e2e-recovery.XXXXXX")
+  trap 'rm -rf "$work"' EXIT
+  cp "$sample" "$work/photo.jpg"
+  status=0
+  xvfb-run -a -s "-screen 0 1280x800x24" "$0" --inner "$studio" "$work" || status=$?
+  if [[ $status -ne 0 ]]; then
+    for log in "$work"/studio*.log; do [[ -f "$log" ]] && { echo "--- $log"; cat "$log"; }; done
+  fi
+  exit $status
+fi
+
+# ---- inside Xvfb ------------------------------------------------------------------------------
+studio=$2 work=$3
+export XDG_CONFIG_HOME="$work/config" XDG_STATE_HOME="$work/state"
+recovery_dir="$work/state/retarget-studio/recovery"
+fail() { echo "FAIL: $*"; exit 1; }
+pid=""
+trap '[[ -n "$pid" ]] && kill $pid 2>/dev/null || true' EXIT
+
+start() {
+  "$studio" "$work/photo.jpg" --method multiop --window 1200x760 >"$work/$1" 2>&1 &
+  pid=$!
+  wid=""
+  for _ in $(seq 1 100); do
+    wid=$(xdotool search --name "Retarget Studio" 2>/dev/null | head -1 || true)
+    [[ -n "$wid" ]] && return 0
+    kill -0 $pid 2>/dev/null || fail "the program exited early"
+    sleep 0.2
+  done
+  fail "no window appeared"
+}
+wait_log() {
+  for _ in $(seq 1 $(($3 * 5))); do
+    grep -q "$2" "$work/$1" && return 0
+    kill -0 $pid 2>/dev/null || fail "the program exited while waiting for \"$2\""
+    sleep 0.2
+  done
+  fail "$1 never said \"$2\""
+}
+
+start studio1.log
+wait_log studio1.log "opened" 60
+sleep 1
+eval "$(xdotool getwindowgeometry --shell "$wid")"
+cx=$((300 + (WIDTH - 630) / 2)) cy=$((HEIGHT / 2))
+xdotool mousemove --window "$wid" $((cx - 100)) "$cy"
+sleep 0.3
+xdotool mousedown 1
+for dx in $(seq -90 10 100); do
+  xdotool mousemove --window "$wid" $((cx + dx)) $((cy + dx / 6))
+  sleep 0.03
+done
+sleep 0.2
+xdotool mouseup 1
+copy=""
+for _ in $(seq 1 50); do
+  copy=$(grep -l '"tool"' "$recovery_dir"/*.json 2>/dev/null | head -1 || true)
+  [[ -n "$copy" ]] && break
+  sleep 0.2
+done
+[[ -n "$copy" ]] || fail "no recovery copy of the stroke was written"
+kill -9 $pid
+wait $pid 2>/dev/null || true
+[[ ! -e "$work/photo.jpg.retarget.json" ]] || fail "a session was saved although nobody asked"
+
+start studio2.log
+wait_log studio2.log "found unsaved changes (1 stroke(s))" 60
+sleep 0.5
+xdotool key Return
+wait_log studio2.log "restored 1 stroke(s)" 20
+xdotool key ctrl+s
+wait_log studio2.log "saved session" 20
+session="$work/photo.jpg.retarget.json"
+strokes=$(grep -c '"tool"' "$session" || true)
+[[ "$strokes" == 1 ]] || fail "the saved session holds $strokes strokes, expected 1: $(cat "$session")"
+sleep 0.5
+[[ -z "$(ls -A "$recovery_dir" 2>/dev/null)" ]] || fail "the recovery copy outlived the save: $(ls "$recovery_dir")"
+xdotool key ctrl+q
+for _ in $(seq 1 50); do kill -0 $pid 2>/dev/null || break; sleep 0.2; done
+kill -0 $pid 2>/dev/null && fail "the program did not quit on Ctrl+Q"
+wait $pid || fail "the program exited with status $?"
+pid=""
+echo "e2e recovery: OK (stroke recovered after kill -9 and saved) in ${SECONDS} s"
