@@ -8,11 +8,13 @@
 #include <imgui.h>
 #include <imgui_impl_glfw.h>
 #include <imgui_impl_opengl3.h>
+#include <signal.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -93,6 +95,14 @@ void char_callback(GLFWwindow* window, unsigned int c) {
 
 void resize_callback(GLFWwindow* window, int, int) {
   if (auto* app = static_cast<App*>(glfwGetWindowUserPointer(window))) app->on_input();
+}
+
+// SIGINT or SIGTERM, set by a process-wide handler (so whichever thread the kernel picks, those
+// of libraries included, only sets it); the main loop, which wakes at least every 0.5 s, quits.
+volatile std::sig_atomic_t stop_signal = 0;
+
+void on_stop_signal(int sig) {
+  stop_signal = sig;
 }
 
 // Called on worker and task threads: glfwPostEmptyEvent is one of GLFW's thread-safe functions.
@@ -232,6 +242,12 @@ void App::shutdown() {
 
 int App::run() {
   std::string error;
+  struct sigaction action {};
+  action.sa_handler = on_stop_signal;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESTART;
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
   if (!init(error)) {
     std::fprintf(stderr, "retarget-studio: %s\n", error.c_str());
     shutdown();
@@ -239,6 +255,13 @@ int App::run() {
   }
   last_stats_print_ = opened_at_ = std::chrono::steady_clock::now();
   while (!quit_) {
+    if (stop_signal != 0) {
+      // Nobody to ask: the unsaved changes are in the recovery copy already (autosave).
+      std::fprintf(stderr, "retarget-studio: stopped by signal %d%s\n", static_cast<int>(stop_signal),
+                   doc_ && doc_->modified() ? "; the unsaved changes are kept for recovery" : "");
+      exit_code_ = 128 + stop_signal;
+      break;
+    }
     // The window's close button asks like Ctrl+Q does.
     if (glfwWindowShouldClose(window_)) {
       glfwSetWindowShouldClose(window_, GLFW_FALSE);

@@ -2,7 +2,8 @@
 # Crash recovery, end to end: starts retarget-studio under Xvfb on a copy of a sample photo,
 # paints a stroke with real pointer events, waits for the recovery copy, kills the editor with
 # SIGKILL, starts it again on the same photo, accepts the offer to restore (Enter), saves the
-# session (Ctrl+S) and checks that the stroke is in it and the recovery copy is gone.
+# session (Ctrl+S) and checks that the stroke is in it and the recovery copy is gone; then paints
+# a second stroke, stops the editor with SIGTERM and checks the copy holds both.
 #
 #   e2e_recovery.sh STUDIO SAMPLE      (ctest runs it; exit 77 = skipped: tools missing)
 set -euo pipefail
@@ -90,9 +91,27 @@ strokes=$(grep -c '"tool"' "$session" || true)
 [[ "$strokes" == 1 ]] || fail "the saved session holds $strokes strokes, expected 1: $(cat "$session")"
 sleep 0.5
 [[ -z "$(ls -A "$recovery_dir" 2>/dev/null)" ]] || fail "the recovery copy outlived the save: $(ls "$recovery_dir")"
-xdotool key ctrl+q
-for _ in $(seq 1 50); do kill -0 $pid 2>/dev/null || break; sleep 0.2; done
-kill -0 $pid 2>/dev/null && fail "the program did not quit on Ctrl+Q"
-wait $pid || fail "the program exited with status $?"
+# A second stroke, then SIGTERM: the editor quits within a second with 143, and the recovery copy
+# holds both strokes.
+xdotool mousemove --window "$wid" $((cx - 60)) $((cy + 40))
+sleep 0.3
+xdotool mousedown 1
+for dx in $(seq -50 10 60); do
+  xdotool mousemove --window "$wid" $((cx + dx)) $((cy + 40))
+  sleep 0.03
+done
+xdotool mouseup 1
+for _ in $(seq 1 50); do
+  [[ "$(grep -c '"tool"' "$recovery_dir"/*.json 2>/dev/null || true)" == 2 ]] && break
+  sleep 0.2
+done
+kill -TERM $pid
+status=0
+for _ in $(seq 1 10); do kill -0 $pid 2>/dev/null || break; sleep 0.2; done
+kill -0 $pid 2>/dev/null && fail "the program did not stop within 2 s of SIGTERM"
+wait $pid || status=$?
 pid=""
-echo "e2e recovery: OK (stroke recovered after kill -9 and saved) in ${SECONDS} s"
+[[ $status == 143 ]] || fail "SIGTERM gave exit status $status, expected 143"
+copy=$(ls "$recovery_dir"/*.json 2>/dev/null | head -1 || true)
+[[ -n "$copy" && "$(grep -c '"tool"' "$copy")" == 2 ]] || fail "after SIGTERM the recovery copy does not hold both strokes"
+echo "e2e recovery: OK (stroke recovered after kill -9 and saved; both strokes kept through SIGTERM) in ${SECONDS} s"
