@@ -1,10 +1,16 @@
 // The editor's engine link without a window: jobs through a real PipelineWorker, stale
 // generations dropped, analysis-only jobs after a stroke, keys telling what is on display.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <random>
 #include <thread>
+#include <vector>
 
 #include "engine_session.hpp"
 #include "retarget/io.hpp"
@@ -145,3 +151,75 @@ TEST(EngineSession, FailedJobCarriesTheEngineMessage) {
 }
 
 }  // namespace
+
+namespace {
+
+// Resident memory of this process, from /proc/self/statm (MiB).
+double resident_mib() {
+  std::ifstream statm("/proc/self/statm");
+  long long size = 0, resident = 0;
+  statm >> size >> resident;
+  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+}
+
+}  // namespace
+
+// One engine session, as a long editing session drives it: 200 jobs in a row with sizes, strokes
+// and methods changing and a quarter of them cancelled at random moments. None fails, and the
+// resident memory after the warm-up stays flat (a leak of a result per job would add ~10 MiB per
+// 20 jobs here). Prints the curve.
+TEST(EngineSession, TwoHundredJobsHoldMemoryFlat) {
+  const retarget::Photo photo = small_sample();
+  const int w = photo.pixels.width(), h = photo.pixels.height();
+  EngineSession s(std::make_unique<retarget::PipelineWorker>(photo));
+  std::mt19937 rng(20);
+  const retarget::ResizeMethod methods[] = {retarget::ResizeMethod::scale, retarget::ResizeMethod::crop,
+                                            retarget::ResizeMethod::seam, retarget::ResizeMethod::multiop,
+                                            retarget::ResizeMethod::synthesis};
+  std::vector<retarget::Stroke> strokes;
+  std::uint64_t strokes_id = 0;
+  double after_warmup = 0, peak = 0;
+  int cancelled = 0, finished = 0;
+  for (int job = 1; job <= 200; ++job) {
+    const retarget::ResizeMethod method = methods[rng() % 5];
+    const bool shrink_only = method == retarget::ResizeMethod::crop;
+    JobKey key{static_cast<int>(w * (0.4 + 0.8 * (rng() % 1000) / 1000.0)), h, method,
+               retarget::BackendChoice::cpu, strokes_id};
+    if (rng() % 4 == 0) key.target_height = static_cast<int>(h * (0.6 + 0.6 * (rng() % 1000) / 1000.0));
+    if (shrink_only)
+      key.target_width = std::min(key.target_width, w), key.target_height = std::min(key.target_height, h);
+    if (rng() % 3 == 0) {  // a stroke painted or undone
+      if (strokes.size() < 4 || rng() % 2 == 0) {
+        retarget::Stroke st = protect_stroke();
+        // (Protected strokes are left out: one too wide for a crop is a user error.)
+        const retarget::StrokeTool tools[] = {retarget::StrokeTool::tmask_add,
+                                              retarget::StrokeTool::tmask_remove,
+                                              retarget::StrokeTool::discard};
+        st.tool = tools[rng() % 3];
+        st.points = {{static_cast<float>(rng() % w), static_cast<float>(rng() % h)},
+                     {static_cast<float>(rng() % w), static_cast<float>(rng() % h)}};
+        strokes.push_back(st);
+      } else {
+        strokes.pop_back();
+      }
+      key.strokes_id = ++strokes_id;
+    }
+    s.submit(key, strokes);
+    if (rng() % 4 == 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(rng() % 30));
+      s.cancel();
+    }
+    wait_idle(s);
+    ASSERT_NE(s.state().status, EngineStatus::failed) << "job " << job << ": " << s.state().error;
+    cancelled += s.state().status == EngineStatus::cancelled;
+    finished += s.state().status == EngineStatus::finished;
+    const double rss = resident_mib();
+    peak = std::max(peak, rss);
+    if (job == 20) after_warmup = rss;
+    if (job % 20 == 0) std::printf("[ memory ] after %3d jobs: resident %.1f MiB\n", job, rss);
+  }
+  std::printf("[ memory ] %d finished, %d cancelled; peak %.1f MiB\n", finished, cancelled, peak);
+  EXPECT_GT(finished, 100);
+  EXPECT_GT(cancelled, 10);
+  EXPECT_LT(resident_mib() - after_warmup, 24.0) << "resident memory grew over 180 jobs";
+}
