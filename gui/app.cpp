@@ -248,6 +248,7 @@ int App::run() {
   action.sa_flags = SA_RESTART;
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
+  std::signal(SIGXFSZ, SIG_IGN);  // past the file-size limit a write fails (EFBIG) and says so
   if (!init(error)) {
     std::fprintf(stderr, "retarget-studio: %s\n", error.c_str());
     shutdown();
@@ -809,11 +810,12 @@ void App::save_session(const std::filesystem::path& path, bool overwrite) {
     std::fflush(stdout);
   } catch (const std::exception& e) {
     messages_.error("Cannot save the session", e.what());
+    std::fprintf(stderr, "retarget-studio: cannot save the session: %s\n", e.what());
   }
 }
 
 void App::autosave() {
-  if (!recovery_ || !doc_) return;
+  if (!recovery_ || !doc_ || scripted()) return;  // a scripted run edits nothing
   if (recovered_) {
     // On offer: nothing overwrites it. Declined (the question closed without a restore): the
     // file stays until this document has changes of its own.
