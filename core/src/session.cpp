@@ -3,9 +3,12 @@
 #include "retarget/session.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <type_traits>
 
 #include "retarget/atomic_file.hpp"
 #include "retarget/error.hpp"
@@ -36,13 +39,37 @@ StrokeTool parse_tool(const std::string& s, std::size_t i) {
   bad("stroke " + std::to_string(i) + " has unknown tool \"" + s + "\"");
 }
 
+// A field as T. Numbers are checked before they are converted: a JSON number outside T's range
+// (or a fraction where T is an integer) is a bad field, not a silent wrap or undefined behaviour.
 template <class T>
 T get(const nlohmann::json& j, const char* key, const std::string& where) {
   if (!j.contains(key)) bad(where + " lacks \"" + key + "\"");
-  try {
-    return j.at(key).get<T>();
-  } catch (const nlohmann::json::exception&) {
-    bad(where + " field \"" + key + "\" has the wrong type");
+  const nlohmann::json& v = j.at(key);
+  const auto out_of_range = [&] { bad(where + " field \"" + key + "\" is out of range"); };
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    if (!v.is_number_integer()) bad(where + " field \"" + key + "\" is not an integer");
+    if (v.is_number_unsigned()) {
+      const auto u = v.get<std::uint64_t>();
+      if (u > static_cast<std::uint64_t>(std::numeric_limits<T>::max())) out_of_range();
+      return static_cast<T>(u);
+    }
+    const auto i = v.get<std::int64_t>();
+    if (i < 0 && std::is_unsigned_v<T>) out_of_range();
+    if constexpr (std::is_signed_v<T>)
+      if (i < std::numeric_limits<T>::min() || i > std::numeric_limits<T>::max()) out_of_range();
+    return static_cast<T>(i);
+  } else if constexpr (std::is_floating_point_v<T>) {
+    if (!v.is_number()) bad(where + " field \"" + key + "\" is not a number");
+    const double d = v.get<double>();
+    if (!std::isfinite(d) || std::fabs(d) > static_cast<double>(std::numeric_limits<T>::max()))
+      out_of_range();
+    return static_cast<T>(d);
+  } else {
+    try {
+      return v.get<T>();
+    } catch (const nlohmann::json::exception&) {
+      bad(where + " field \"" + key + "\" has the wrong type");
+    }
   }
 }
 
@@ -113,10 +140,10 @@ Session session_from_json(std::string_view text) {
     for (const auto& p : pts) {
       if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number())
         bad(where + " has a point that is not [x, y]");
-      const float x = p[0].get<float>(), y = p[1].get<float>();
-      if (!std::isfinite(x) || !std::isfinite(y) || std::fabs(x) > 1e7f || std::fabs(y) > 1e7f)
+      const double x = p[0].get<double>(), y = p[1].get<double>();
+      if (!std::isfinite(x) || !std::isfinite(y) || std::fabs(x) > 1e7 || std::fabs(y) > 1e7)
         bad(where + " has a point out of range");
-      st.points.push_back({x, y});
+      st.points.push_back({static_cast<float>(x), static_cast<float>(y)});
     }
     s.strokes.push_back(std::move(st));
   }

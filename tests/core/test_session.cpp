@@ -100,4 +100,21 @@ TEST(Session, MalformedFilesAreRejectedWithAReason) {
   EXPECT_THROW(retarget::session_from_json(mutate("\"multiop\"", "\"magic\"")), retarget::Error);
   EXPECT_THROW(retarget::session_from_json(mutate("640", "-1")), retarget::Error);
   EXPECT_THROW(retarget::load_session("/nonexistent/x.retarget.json"), retarget::Error);
+  // Numbers outside their field's range, or fractions where an integer belongs, are bad fields:
+  // converting them would wrap or be undefined (found by fuzzing: a seed above 2^64).
+  for (const auto& [from, to] :
+       std::vector<std::pair<std::string, std::string>>{{"\"seed\": 42", "\"seed\": 18447404673709551615"},
+                                                        {"\"seed\": 42", "\"seed\": -1"},
+                                                        {"640", "1e300"},
+                                                        {"640", "640.5"},
+                                                        {"12.5", "1e300"},
+                                                        {"0.25", "1e40"}}) {
+    const std::string bad = mutate(from, to);
+    try {
+      retarget::session_from_json(bad);
+      ADD_FAILURE() << "accepted " << to << " for " << from;
+    } catch (const retarget::Error& e) {
+      EXPECT_EQ(e.kind(), retarget::ErrorKind::bad_input) << e.what();
+    }
+  }
 }
