@@ -36,7 +36,9 @@
 
 #include "retarget/error.hpp"
 
-#if defined(__x86_64__) && defined(__GNUC__) && defined(__has_attribute)
+// Not under ThreadSanitizer: the clones' ifunc resolver runs while the dynamic loader relocates,
+// before the sanitizer's runtime has started, and crashes there.
+#if defined(__x86_64__) && defined(__GNUC__) && defined(__has_attribute) && !defined(__SANITIZE_THREAD__)
 #if __has_attribute(target_clones)
 #define RETARGET_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
 #endif

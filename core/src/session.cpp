@@ -103,6 +103,8 @@ Session session_from_json(std::string_view text) {
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     bad(std::string("not valid JSON (byte ") + std::to_string(e.byte) + ")");
+  } catch (const nlohmann::json::exception&) {  // e.g. a number too large for a double
+    bad("not valid JSON (a number out of range)");
   }
   if (!j.is_object()) bad("not a JSON object");
   if (get<int>(j, "version", "the file") != kSessionVersion)

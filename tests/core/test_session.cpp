@@ -77,6 +77,7 @@ TEST(Session, MalformedFilesAreRejectedWithAReason) {
       {"[1,2]", "not a JSON object"},
       {"{\"version\": 2}", "version"},
       {good.substr(0, good.size() / 2), "not valid JSON"},
+      {"{\"version\": 888e8881}", "not valid JSON"},  // a number beyond a double (found by fuzzing)
   };
   for (const auto& [text, why] : cases) {
     try {
