@@ -7,6 +7,17 @@
 
 #include "retarget/error.hpp"
 
+#if defined(__SANITIZE_THREAD__)
+#include <opencv2/core/utility.hpp>
+
+namespace {
+// ThreadSanitizer cannot see the synchronization inside OpenCV's uninstrumented thread pool and
+// reports every cv::parallel_for_ body. Under it OpenCV's loops run serially, and TSan checks the
+// project's own threads. (Here because every program that uses core links this file.)
+const bool opencv_loops_serial = (cv::setNumThreads(0), true);
+}  // namespace
+#endif
+
 namespace retarget {
 
 Image::Image(int width, int height, int channels, SampleType type)
