@@ -67,25 +67,34 @@ bool same_stroke(const retarget::Stroke& a, const retarget::Stroke& b) {
   return true;
 }
 
-}  // namespace
-
-void apply_session(Document& doc, const retarget::Session& s) {
-  // Parse first: a bad name throws before anything changed.
-  const retarget::ResizeMethod method = retarget::parse_resize_method(s.method);
-  const retarget::BackendChoice backend = retarget::parse_backend(s.backend);
-  doc.history.reset(s.strokes);
+// The session's target size and parameters, parsed first: a bad name throws before anything changed.
+struct SessionParams {
+  retarget::ResizeMethod method;
+  retarget::BackendChoice backend;
+};
+SessionParams parse_params(const retarget::Session& s) {
+  return {retarget::parse_resize_method(s.method), retarget::parse_backend(s.backend)};
+}
+void set_params(Document& doc, const retarget::Session& s, const SessionParams& p) {
   const int w = s.target_width > 0 ? s.target_width : doc.photo_width();
   const int h = s.target_height > 0 ? s.target_height : doc.photo_height();
   doc.target.set_pixels(w, h);
-  doc.method = method;
-  doc.backend = backend;
+  doc.method = p.method;
+  doc.backend = p.backend;
   doc.seed = s.seed;
+}
+
+}  // namespace
+
+void apply_session(Document& doc, const retarget::Session& s) {
+  const SessionParams p = parse_params(s);
+  doc.history.reset(s.strokes);
+  set_params(doc, s, p);
   doc.mark_saved();
 }
 
 void restore_session(Document& doc, const retarget::Session& s) {
-  const retarget::ResizeMethod method = retarget::parse_resize_method(s.method);
-  const retarget::BackendChoice backend = retarget::parse_backend(s.backend);
+  const SessionParams p = parse_params(s);
   const std::span<const retarget::Stroke> loaded = doc.history.applied();
   const bool on_top = s.strokes.size() >= loaded.size() &&
                       std::equal(loaded.begin(), loaded.end(), s.strokes.begin(), same_stroke);
@@ -95,12 +104,7 @@ void restore_session(Document& doc, const retarget::Session& s) {
     doc.history.reset(s.strokes);
     doc.history.mark_unsaved();
   }
-  const int w = s.target_width > 0 ? s.target_width : doc.photo_width();
-  const int h = s.target_height > 0 ? s.target_height : doc.photo_height();
-  doc.target.set_pixels(w, h);
-  doc.method = method;
-  doc.backend = backend;
-  doc.seed = s.seed;
+  set_params(doc, s, p);
 }
 
 }  // namespace studio

@@ -7,18 +7,10 @@
 #
 #   e2e_recovery.sh STUDIO SAMPLE      (ctest runs it; exit 77 = skipped: tools missing)
 set -euo pipefail
+source "$(dirname "$0")/e2e_lib.sh"
 
 if [[ "${1:-}" != "--inner" ]]; then
-  studio=$1 sample=$2
-  for tool in xvfb-run xdotool; do
-    command -v "$tool" >/dev/null || { echo "SKIP: $tool not installed"; exit 77; }
-  done
-  [[ -x "$studio" ]] || { echo "FAIL: $studio is not built"; exit 1; }
-  work=$(mktemp -d "${TMPDIR:-/tmp}/retarget-e2e-recovery.XXXXXX")
-  trap 'rm -rf "$work"' EXIT
-  cp "$sample" "$work/photo.jpg"
-  status=0
-  xvfb-run -a -s "-screen 0 1280x800x24" "$0" --inner "$studio" "$work" || status=$?
+  e2e_under_xvfb "$0" "$1" "$2"
   if [[ $status -ne 0 ]]; then
     for log in "$work"/studio*.log; do [[ -f "$log" ]] && { echo "--- $log"; cat "$log"; }; done
   fi
@@ -59,15 +51,7 @@ wait_log studio1.log "opened" 60
 sleep 1
 eval "$(xdotool getwindowgeometry --shell "$wid")"
 cx=$((300 + (WIDTH - 630) / 2)) cy=$((HEIGHT / 2))
-xdotool mousemove --window "$wid" $((cx - 100)) "$cy"
-sleep 0.3
-xdotool mousedown 1
-for dx in $(seq -90 10 100); do
-  xdotool mousemove --window "$wid" $((cx + dx)) $((cy + dx / 6))
-  sleep 0.03
-done
-sleep 0.2
-xdotool mouseup 1
+e2e_paint "$wid" $((cx - 100)) $((cx + 100)) "$cy" 6
 copy=""
 for _ in $(seq 1 50); do
   copy=$(grep -l '"tool"' "$recovery_dir"/*.json 2>/dev/null | head -1 || true)
@@ -81,8 +65,12 @@ wait $pid 2>/dev/null || true
 
 start studio2.log
 wait_log studio2.log "found unsaved changes (1 stroke(s))" 60
-sleep 0.5
-xdotool key Return
+# Enter restores once the question is up: on a loaded machine it may come after the first Enter.
+for _ in $(seq 1 5); do
+  sleep 0.5
+  xdotool key Return
+  for _ in $(seq 1 15); do grep -q "restored" "$work/studio2.log" && break 2; sleep 0.2; done
+done
 wait_log studio2.log "restored 1 stroke(s)" 20
 xdotool key ctrl+s
 wait_log studio2.log "saved session" 20
@@ -93,14 +81,7 @@ sleep 0.5
 [[ -z "$(ls -A "$recovery_dir" 2>/dev/null)" ]] || fail "the recovery copy outlived the save: $(ls "$recovery_dir")"
 # A second stroke, then SIGTERM: the editor quits within a second with 143, and the recovery copy
 # holds both strokes.
-xdotool mousemove --window "$wid" $((cx - 60)) $((cy + 40))
-sleep 0.3
-xdotool mousedown 1
-for dx in $(seq -50 10 60); do
-  xdotool mousemove --window "$wid" $((cx + dx)) $((cy + 40))
-  sleep 0.03
-done
-xdotool mouseup 1
+e2e_paint "$wid" $((cx - 60)) $((cx + 60)) $((cy + 40))
 for _ in $(seq 1 50); do
   [[ "$(grep -c '"tool"' "$recovery_dir"/*.json 2>/dev/null || true)" == 2 ]] && break
   sleep 0.2

@@ -10,18 +10,10 @@
 # The run uses a small, fast job (the 500x281 sample, 80% width with the aspect lock, multiop) so
 # it finishes in seconds on a 2-core CI machine with llvmpipe.
 set -euo pipefail
+source "$(dirname "$0")/e2e_lib.sh"
 
 if [[ "${1:-}" != "--inner" ]]; then
-  studio=$1 sample=$2
-  for tool in xvfb-run xdotool import identify convert; do
-    command -v "$tool" >/dev/null || { echo "SKIP: $tool not installed"; exit 77; }
-  done
-  [[ -x "$studio" ]] || { echo "FAIL: $studio is not built"; exit 1; }
-  work=$(mktemp -d "${TMPDIR:-/tmp}/retarget-e2e.XXXXXX")
-  trap 'rm -rf "$work"' EXIT
-  cp "$sample" "$work/photo.jpg"
-  status=0
-  xvfb-run -a -s "-screen 0 1280x800x24" "$0" --inner "$studio" "$work" || status=$?
+  e2e_under_xvfb "$0" "$1" "$2" import identify convert
   echo "e2e: ${SECONDS} s in total, Xvfb start-up included"
   if [[ $status -ne 0 && -f "$work/studio.log" ]]; then echo "--- studio log"; cat "$work/studio.log"; fi
   # E2E_ARTIFACTS=DIR keeps the screen capture, the session, the export and the log.
@@ -61,6 +53,14 @@ wait_title() {
   done
   fail "title never showed \"$want\" (last: \"$title\")"
 }
+# Waits until the log holds at least $2 lines matching $1.
+wait_log_line() {
+  for _ in $(seq 1 $(($3 * 5))); do
+    (( $(grep -c "$1" "$work/studio.log" || true) >= $2 )) && return 0
+    sleep 0.2
+  done
+  fail "the log never said \"$1\" $2 times"
+}
 wait_file() {
   for _ in $(seq 1 $(($2 * 5))); do [[ -s "$1" ]] && return 0; sleep 0.2; done
   fail "$1 was not written"
@@ -74,15 +74,7 @@ echo "e2e: analysis ready after $(elapsed) s"
 # (T-mask add), as a person would: press, move in steps, release.
 eval "$(xdotool getwindowgeometry --shell "$wid")"
 cx=$((300 + (WIDTH - 630) / 2)) cy=$((HEIGHT / 2))
-xdotool mousemove --window "$wid" $((cx - 120)) "$cy"
-sleep 0.3
-xdotool mousedown 1
-for dx in $(seq -110 10 120); do
-  xdotool mousemove --window "$wid" $((cx + dx)) $((cy + dx / 8))
-  sleep 0.03
-done
-sleep 0.2
-xdotool mouseup 1
+e2e_paint "$wid" $((cx - 120)) $((cx + 120)) "$cy" 8
 sleep 0.3
 
 xdotool key r
@@ -91,9 +83,13 @@ echo "e2e: result ready after $(elapsed) s"
 
 xdotool key ctrl+s
 wait_file "$work/photo.jpg.retarget.json" 20
+# Enter exports once the dialog is up: on a loaded machine it may come after the first Enter.
 xdotool key ctrl+e
-sleep 0.5
-xdotool key Return
+for _ in $(seq 1 6); do
+  sleep 0.5
+  xdotool key Return
+  for _ in $(seq 1 25); do [[ -s "$work/photo-retargeted.jpg" ]] && break 2; sleep 0.2; done
+done
 wait_file "$work/photo-retargeted.jpg" 30
 echo "e2e: session saved and photo exported after $(elapsed) s"
 
@@ -101,14 +97,7 @@ import -window root "$work/screen.png"
 
 # A second stroke, unsaved: Ctrl+Q must ask instead of quitting; Escape keeps the editor open;
 # once saved, Ctrl+Q quits.
-xdotool mousemove --window "$wid" $((cx - 60)) $((cy + 40))
-sleep 0.3
-xdotool mousedown 1
-for dx in $(seq -50 10 60); do
-  xdotool mousemove --window "$wid" $((cx + dx)) $((cy + 40))
-  sleep 0.03
-done
-xdotool mouseup 1
+e2e_paint "$wid" $((cx - 60)) $((cx + 60)) $((cy + 40))
 sleep 0.5
 xdotool key ctrl+q
 sleep 2
@@ -131,8 +120,14 @@ sleep 4  # the export (400 px) opens in well under a second when nothing asks
 xdotool key Escape
 sleep 0.5
 xdotool key ctrl+s
-sleep 1
-open_export
+wait_log_line "saved session" 2 20
+# The file browser may open after the click on a loaded machine: close it and try again.
+for _ in $(seq 1 4); do
+  open_export
+  for _ in $(seq 1 50); do [[ "$(xdotool getwindowname "$wid")" == *"photo-retargeted.jpg"* ]] && break 2; sleep 0.2; done
+  xdotool key Escape
+  sleep 0.5
+done
 wait_title "photo-retargeted.jpg" 60
 xdotool key ctrl+q
 for _ in $(seq 1 50); do kill -0 $pid 2>/dev/null || break; sleep 0.2; done

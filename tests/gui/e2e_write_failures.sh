@@ -7,18 +7,11 @@
 #
 #   e2e_write_failures.sh STUDIO SAMPLE      (ctest runs it; exit 77 = skipped: tools missing)
 set -euo pipefail
+source "$(dirname "$0")/e2e_lib.sh"
 
 if [[ "${1:-}" != "--inner" ]]; then
-  studio=$1 sample=$2
-  for tool in xvfb-run xdotool; do
-    command -v "$tool" >/dev/null || { echo "SKIP: $tool not installed"; exit 77; }
-  done
-  [[ -x "$studio" ]] || { echo "FAIL: $studio is not built"; exit 1; }
-  work=$(mktemp -d "${TMPDIR:-/tmp}/retarget-e2e-writes.XXXXXX")
-  trap 'rm -rf "$work"' EXIT
-  cp "$sample" "$work/photo.jpg"
-  xvfb-run -a -s "-screen 0 1280x800x24" "$0" --inner "$studio" "$work"
-  exit $?
+  e2e_under_xvfb "$0" "$1" "$2"
+  exit $status
 fi
 
 studio=$2 work=$3

@@ -8,17 +8,12 @@
 
 #include "document.hpp"
 #include "recovery.hpp"
+#include "support/images.hpp"
 #include "support/temp_dir.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
-
-std::shared_ptr<const retarget::Photo> photo(int w, int h) {
-  auto p = std::make_shared<retarget::Photo>();
-  p->pixels = retarget::Image(w, h, 3, retarget::SampleType::u8);
-  return p;
-}
 
 retarget::Stroke stroke(float x, float y) {
   retarget::Stroke s;
@@ -86,7 +81,7 @@ TEST_F(Recovery, AnUnwritableFolderIsAMessageNotAnException) {
 }
 
 TEST_F(Recovery, RestoredStrokesOnTopOfTheLoadedOnesAreUnsavedAndUndoable) {
-  studio::Document doc = studio::make_document(dir_ / "p.jpg", photo(400, 300));
+  studio::Document doc = studio::make_document(dir_ / "p.jpg", retarget::test::blank_photo(400, 300));
   retarget::Session loaded;
   loaded.strokes = {stroke(1, 1)};
   studio::apply_session(doc, loaded);
@@ -107,7 +102,7 @@ TEST_F(Recovery, RestoredStrokesOnTopOfTheLoadedOnesAreUnsavedAndUndoable) {
 }
 
 TEST_F(Recovery, RestoredStrokesThatReplaceTheLoadedOnesStayUnsaved) {
-  studio::Document doc = studio::make_document(dir_ / "p.jpg", photo(400, 300));
+  studio::Document doc = studio::make_document(dir_ / "p.jpg", retarget::test::blank_photo(400, 300));
   retarget::Session loaded;
   loaded.strokes = {stroke(1, 1), stroke(2, 2)};
   studio::apply_session(doc, loaded);

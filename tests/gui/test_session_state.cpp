@@ -8,17 +8,12 @@
 
 #include "document.hpp"
 #include "retarget/error.hpp"
+#include "support/images.hpp"
 #include "support/temp_dir.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
-
-std::shared_ptr<const retarget::Photo> photo(int w, int h) {
-  auto p = std::make_shared<retarget::Photo>();
-  p->pixels = retarget::Image(w, h, 3, retarget::SampleType::u8);
-  return p;
-}
 
 retarget::Stroke stroke(retarget::StrokeTool tool, float x, float y, float r) {
   retarget::Stroke s;
@@ -36,7 +31,7 @@ class SessionState : public ::testing::Test {
 };
 
 TEST_F(SessionState, RoundTripThroughDocument) {
-  studio::Document doc = studio::make_document(dir_ / "field.jpg", photo(500, 281));
+  studio::Document doc = studio::make_document(dir_ / "field.jpg", retarget::test::blank_photo(500, 281));
   doc.history.push(stroke(retarget::StrokeTool::tmask_add, 40, 50, 12));
   doc.history.push(stroke(retarget::StrokeTool::protect, 200, 120, 30));
   doc.history.push(stroke(retarget::StrokeTool::discard, 10, 10, 5));
@@ -55,7 +50,7 @@ TEST_F(SessionState, RoundTripThroughDocument) {
 
   const retarget::Session loaded = retarget::load_session(file);
   EXPECT_EQ(loaded.photo, dir_ / "field.jpg");  // stored relative, resolved on load
-  studio::Document back = studio::make_document(loaded.photo, photo(500, 281));
+  studio::Document back = studio::make_document(loaded.photo, retarget::test::blank_photo(500, 281));
   studio::apply_session(back, loaded);
   EXPECT_FALSE(back.modified());
   ASSERT_EQ(back.history.undo_steps(), 2u);
@@ -80,18 +75,18 @@ TEST_F(SessionState, RoundTripThroughDocument) {
 }
 
 TEST_F(SessionState, UnchangedSizeIsStoredAsZero) {
-  studio::Document doc = studio::make_document(dir_ / "a.png", photo(64, 32));
+  studio::Document doc = studio::make_document(dir_ / "a.png", retarget::test::blank_photo(64, 32));
   const retarget::Session s = studio::to_session(doc);
   EXPECT_EQ(s.target_width, 0);
   EXPECT_EQ(s.target_height, 0);
-  studio::Document back = studio::make_document(dir_ / "a.png", photo(64, 32));
+  studio::Document back = studio::make_document(dir_ / "a.png", retarget::test::blank_photo(64, 32));
   studio::apply_session(back, s);
   EXPECT_EQ(back.target.width_px(), 64);
   EXPECT_EQ(back.target.height_px(), 32);
 }
 
 TEST_F(SessionState, OneAxisChangedStoresBoth) {
-  studio::Document doc = studio::make_document(dir_ / "a.png", photo(64, 32));
+  studio::Document doc = studio::make_document(dir_ / "a.png", retarget::test::blank_photo(64, 32));
   doc.target.set_aspect_locked(false);
   doc.target.set_width_px(48);
   const retarget::Session s = studio::to_session(doc);
@@ -100,7 +95,7 @@ TEST_F(SessionState, OneAxisChangedStoresBoth) {
 }
 
 TEST_F(SessionState, MalformedSessionChangesNothing) {
-  studio::Document doc = studio::make_document(dir_ / "a.png", photo(64, 32));
+  studio::Document doc = studio::make_document(dir_ / "a.png", retarget::test::blank_photo(64, 32));
   doc.history.push(stroke(retarget::StrokeTool::tmask_add, 1, 1, 3));
   const fs::path bad = dir_ / "bad.json";
   for (const char* text : {"{ not json", R"({"version": 1})",
@@ -124,7 +119,7 @@ TEST_F(SessionState, MalformedSessionChangesNothing) {
 }
 
 TEST_F(SessionState, DefaultExportPathSitsNextToThePhoto) {
-  studio::Document doc = studio::make_document(dir_ / "field.jpg", photo(8, 8));
+  studio::Document doc = studio::make_document(dir_ / "field.jpg", retarget::test::blank_photo(8, 8));
   EXPECT_EQ(doc.default_export_path(), dir_ / "field-retargeted.jpg");
 }
 

@@ -1,18 +1,27 @@
-// Synthetic test images (constant, noise, smooth), the copying of rectangles between images, and
-// how much of one mask another covers.
+// Synthetic test images (constant, noise, smooth, a blank photo), the copying of rectangles between
+// images, and how much of one mask another covers.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <memory>
 #include <random>
 
 #include "retarget/image.hpp"
+#include "retarget/io.hpp"
 
 namespace retarget::test {
 
 // 1-channel f32, every pixel v.
+// A shared, black RGB photo of w x h: what the editor's document holds when pixels do not matter.
+inline std::shared_ptr<const Photo> blank_photo(int w, int h) {
+  auto p = std::make_shared<Photo>();
+  p->pixels = Image(w, h, 3, SampleType::u8);
+  return p;
+}
+
 inline Image filled(int w, int h, float v) {
   Image img(w, h, 1, SampleType::f32);
   for (int y = 0; y < h; ++y) std::fill_n(img.row<float>(y), w, v);

@@ -1,0 +1,34 @@
+# Shared by the editor's Xvfb tests (sourced, not run).
+
+# e2e_under_xvfb SCRIPT STUDIO SAMPLE [TOOL...]: exits 77 (skipped) when xvfb-run, xdotool or a
+# named tool is missing; else copies SAMPLE to $work/photo.jpg in a fresh $work (removed at exit)
+# and runs `SCRIPT --inner STUDIO $work` in a virtual 1280x800 screen, leaving its status in
+# $status.
+e2e_under_xvfb() {
+  local script=$1 studio=$2 sample=$3
+  shift 3
+  for tool in xvfb-run xdotool "$@"; do
+    command -v "$tool" >/dev/null || { echo "SKIP: $tool not installed"; exit 77; }
+  done
+  [[ -x "$studio" ]] || { echo "FAIL: $studio is not built"; exit 1; }
+  work=$(mktemp -d "${TMPDIR:-/tmp}/retarget-e2e.XXXXXX")
+  trap 'rm -rf "$work"' EXIT
+  cp "$sample" "$work/photo.jpg"
+  status=0
+  xvfb-run -a -s "-screen 0 1280x800x24" "$script" --inner "$studio" "$work" || status=$?
+}
+
+# e2e_paint WINDOW X0 X1 Y [SLOPE]: a stroke from X0 to X1 at height Y (rising by 1 px per SLOPE
+# px when given), as a person paints it: press, move in steps of 10 px, release.
+e2e_paint() {
+  local wid=$1 x0=$2 x1=$3 y=$4 slope=${5:-0}
+  xdotool mousemove --window "$wid" "$x0" "$y"
+  sleep 0.3
+  xdotool mousedown 1
+  for x in $(seq $((x0 + 10)) 10 "$x1"); do
+    xdotool mousemove --window "$wid" "$x" $((slope > 0 ? y + (x - x0) / slope : y))
+    sleep 0.03
+  done
+  sleep 0.2
+  xdotool mouseup 1
+}
