@@ -29,7 +29,7 @@ void TargetSize::set_source(int width, int height) {
   w_ = src_w_;
   h_ = src_h_;
   wp_ = hp_ = 100;
-  locked_ = true;
+  locked_ = false;
 }
 
 int TargetSize::clamp_w(double w) const {
@@ -90,9 +90,10 @@ void TargetSize::set_height_percent(double p) {
 }
 
 void TargetSize::set_pixels(int w, int h) {
-  // Keep the lock only when the loaded size has the source's proportions (to the rounding pixel).
+  // A lock the user set holds only while the loaded size has the source's proportions (to the
+  // rounding pixel).
   const bool proportional = std::abs(std::lround(w * static_cast<double>(src_h_) / src_w_) - h) <= 1;
-  locked_ = proportional;
+  if (!proportional) locked_ = false;
   w_ = clamp_w(w);
   h_ = clamp_h(h);
   wp_ = 100.0 * w_ / src_w_;

@@ -25,7 +25,8 @@ class TargetSize {
   TargetSize() = default;
   TargetSize(int source_width, int source_height) { set_source(source_width, source_height); }
 
-  // A new photo: the target starts at 100% with the aspect lock on.
+  // A new photo: the target starts at 100% with the aspect lock off (retargeting exists to change
+  // the aspect ratio: `--width 50%` halves the width and keeps the height, as the CLI does).
   void set_source(int width, int height);
   int source_width() const { return src_w_; }
   int source_height() const { return src_h_; }
@@ -66,7 +67,7 @@ class TargetSize {
   int w_ = 1, h_ = 1;
   double wp_ = 100, hp_ = 100;
   SizeUnit unit_ = SizeUnit::pixels;
-  bool locked_ = true;
+  bool locked_ = false;
 };
 
 }  // namespace studio

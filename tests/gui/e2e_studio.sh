@@ -7,7 +7,7 @@
 #
 #   e2e_studio.sh STUDIO SAMPLE      (ctest runs it; exit 77 = skipped: tools missing)
 #
-# The run uses a small, fast job (the 500x281 sample, 80% width with the aspect lock, multiop) so
+# The run uses a small, fast job (the 500x281 sample, 80% width, multiop) so
 # it finishes in seconds on a 2-core CI machine with llvmpipe.
 set -euo pipefail
 source "$(dirname "$0")/e2e_lib.sh"
@@ -146,7 +146,7 @@ grep -q '"method": "multiop"' "$session" || fail "the session lost the method"
 grep -q '"width": 400' "$session" || fail "the session lost the target width"
 
 size=$(identify -format '%w %h' "$work/photo-retargeted.jpg")
-[[ "$size" == "400 225" ]] || fail "the export is $size, expected 400 225 (80% of 500x281)"
+[[ "$size" == "400 281" ]] || fail "the export is $size, expected 400 281 (80% of 500x281's width, the height kept)"
 
 colours=$(identify -format '%k' "$work/screen.png")
 (( colours > 2000 )) || fail "the screen has only $colours colours: blank?"

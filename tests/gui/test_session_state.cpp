@@ -61,8 +61,8 @@ TEST_F(SessionState, RoundTripThroughDocument) {
   EXPECT_EQ(back.history.applied()[1].points.size(), 3u);
   EXPECT_FLOAT_EQ(back.history.applied()[1].points[2].x, 220.0f);
   EXPECT_EQ(back.target.width_px(), 400);
-  EXPECT_EQ(back.target.height_px(), 225);
-  EXPECT_TRUE(back.target.aspect_locked());
+  EXPECT_EQ(back.target.height_px(), 281);
+  EXPECT_FALSE(back.target.aspect_locked());  // the lock is the editor's, not the session's
   EXPECT_EQ(back.method, retarget::ResizeMethod::multiop);
   EXPECT_EQ(back.backend, retarget::BackendChoice::cpu);
   EXPECT_EQ(back.seed, 42u);

@@ -8,16 +8,17 @@ namespace {
 using studio::SizeSpec;
 using studio::TargetSize;
 
-TEST(TargetSize, StartsAtTheSourceSizeLocked) {
+TEST(TargetSize, StartsAtTheSourceSizeUnlocked) {
   TargetSize t(500, 281);
   EXPECT_EQ(t.width_px(), 500);
   EXPECT_EQ(t.height_px(), 281);
-  EXPECT_TRUE(t.aspect_locked());
+  EXPECT_FALSE(t.aspect_locked());  // retargeting changes the aspect ratio
   EXPECT_TRUE(t.is_identity());
 }
 
 TEST(TargetSize, AspectLockKeepsProportionsInPixels) {
   TargetSize t(500, 281);
+  t.set_aspect_locked(true);
   t.set_width_px(400);
   EXPECT_EQ(t.height_px(), 225);  // 400 * 281 / 500 = 224.8
   t.set_height_px(562);
@@ -37,6 +38,7 @@ TEST(TargetSize, UnlockedAxesAreIndependent) {
 
 TEST(TargetSize, PercentStaysAsTypedAndLockFollows) {
   TargetSize t(600, 400);
+  t.set_aspect_locked(true);
   t.set_width_percent(33.3);
   EXPECT_DOUBLE_EQ(t.width_percent(), 33.3);
   EXPECT_DOUBLE_EQ(t.height_percent(), 33.3);
@@ -71,6 +73,9 @@ TEST(TargetSize, ClampsToOneAndFourTimesTheSource) {
 TEST(TargetSize, SetPixelsFromASessionKeepsLockOnlyWhenProportional) {
   TargetSize t(500, 281);
   t.set_pixels(400, 225);
+  EXPECT_FALSE(t.aspect_locked());  // it was off and stays off
+  t.set_aspect_locked(true);
+  t.set_pixels(400, 225);
   EXPECT_TRUE(t.aspect_locked());
   t.set_pixels(400, 281);
   EXPECT_FALSE(t.aspect_locked());
@@ -94,9 +99,9 @@ TEST(TargetSize, ParseSizeSpec) {
 
 TEST(TargetSize, ApplyCommandLineSpecs) {
   TargetSize t(500, 281);
-  t.apply(SizeSpec{80, true}, std::nullopt);  // --width 80%: the lock brings the height along
+  t.apply(SizeSpec{80, true}, std::nullopt);  // --width 80%: the height stays, as in the CLI
   EXPECT_EQ(t.width_px(), 400);
-  EXPECT_EQ(t.height_px(), 225);
+  EXPECT_EQ(t.height_px(), 281);
   EXPECT_EQ(t.unit(), studio::SizeUnit::percent);
 
   TargetSize u(500, 281);
@@ -110,6 +115,8 @@ TEST(TargetSize, Describe) {
   TargetSize t(500, 200);
   EXPECT_EQ(t.describe(), "500 x 200 px (unchanged)");
   t.set_width_percent(50);
+  EXPECT_EQ(t.describe(), "250 x 200 px (50% x 100%)");
+  t.set_aspect_locked(true);
   EXPECT_EQ(t.describe(), "250 x 100 px (50%)");
 }
 
