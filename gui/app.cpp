@@ -745,7 +745,7 @@ void App::poll_tasks() {
         args_.backend.reset();
       }
       last_params_ = doc_->params();
-      autosaved_.clear();
+      autosaved_.reset();
       offer_recovery();
       overlay_ = {};
       editor_.fit_pending = true;
@@ -823,13 +823,14 @@ void App::autosave() {
     return;
   }
   if (!doc_->modified()) {
-    if (!autosaved_.empty()) drop_recovery();
+    if (autosaved_) drop_recovery();
     return;
   }
-  const retarget::Session session = to_session(*doc_);
-  std::string json = retarget::session_to_json(session);
-  if (json == autosaved_) return;
-  if (std::string err = recovery_->save(doc_->photo_path, session); !err.empty()) {
+  // The job key names the session's content exactly (strokes, size, method, backend, seed), so a
+  // frame without a change costs a comparison, not a serialization.
+  const JobKey key = doc_->job_key();
+  if (autosaved_ == key) return;
+  if (std::string err = recovery_->save(doc_->photo_path, to_session(*doc_)); !err.empty()) {
     if (!autosave_failed_)
       std::fprintf(stderr, "retarget-studio: cannot keep a recovery copy of the unsaved changes: %s\n",
                    err.c_str());
@@ -837,7 +838,7 @@ void App::autosave() {
     return;
   }
   autosave_failed_ = false;
-  autosaved_ = std::move(json);
+  autosaved_ = key;
 }
 
 void App::offer_recovery() {
@@ -874,7 +875,7 @@ void App::offer_recovery() {
 
 void App::drop_recovery() {
   if (recovery_ && doc_) recovery_->remove(doc_->photo_path);
-  autosaved_.clear();
+  autosaved_.reset();
   recovered_.reset();
 }
 

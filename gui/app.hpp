@@ -149,7 +149,7 @@ class App {
   RecentFiles recent_;
   std::optional<std::filesystem::path> recent_file_;
   std::optional<RecoveryStore> recovery_;
-  std::string autosaved_;  // the session last written to the recovery file, as JSON; empty = none
+  std::optional<JobKey> autosaved_;  // what the recovery file holds (the document's job key); none yet
   std::optional<retarget::Session> recovered_;  // on offer: autosave waits until it is taken or declined
   bool autosave_failed_ = false;                // reported once
   std::optional<std::filesystem::path> last_export_path_;

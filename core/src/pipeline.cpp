@@ -32,15 +32,6 @@ bool is_t_tool(const Stroke& s) {
   return s.tool == StrokeTool::tmask_add || s.tool == StrokeTool::tmask_remove;
 }
 
-bool same_stroke(const Stroke& a, const Stroke& b) {
-  if (a.tool != b.tool || a.radius != b.radius || a.hardness != b.hardness ||
-      a.points.size() != b.points.size())
-    return false;
-  for (std::size_t i = 0; i < a.points.size(); ++i)
-    if (a.points[i].x != b.points[i].x || a.points[i].y != b.points[i].y) return false;
-  return true;
-}
-
 // The strokes of one family (T tools or significance tools), in order.
 bool same_strokes(const std::vector<Stroke>& a, const std::vector<Stroke>& b, bool t_family) {
   std::vector<const Stroke*> fa, fb;
@@ -50,7 +41,7 @@ bool same_strokes(const std::vector<Stroke>& a, const std::vector<Stroke>& b, bo
     if (is_t_tool(s) == t_family) fb.push_back(&s);
   if (fa.size() != fb.size()) return false;
   for (std::size_t i = 0; i < fa.size(); ++i)
-    if (!same_stroke(*fa[i], *fb[i])) return false;
+    if (*fa[i] != *fb[i]) return false;
   return true;
 }
 

@@ -58,15 +58,6 @@ retarget::Session to_session(const Document& doc) {
 
 namespace {
 
-bool same_stroke(const retarget::Stroke& a, const retarget::Stroke& b) {
-  if (a.tool != b.tool || a.radius != b.radius || a.hardness != b.hardness ||
-      a.points.size() != b.points.size())
-    return false;
-  for (std::size_t i = 0; i < a.points.size(); ++i)
-    if (a.points[i].x != b.points[i].x || a.points[i].y != b.points[i].y) return false;
-  return true;
-}
-
 // The session's target size and parameters, parsed first: a bad name throws before anything changed.
 struct SessionParams {
   retarget::ResizeMethod method;
@@ -96,8 +87,8 @@ void apply_session(Document& doc, const retarget::Session& s) {
 void restore_session(Document& doc, const retarget::Session& s) {
   const SessionParams p = parse_params(s);
   const std::span<const retarget::Stroke> loaded = doc.history.applied();
-  const bool on_top = s.strokes.size() >= loaded.size() &&
-                      std::equal(loaded.begin(), loaded.end(), s.strokes.begin(), same_stroke);
+  const bool on_top =
+      s.strokes.size() >= loaded.size() && std::equal(loaded.begin(), loaded.end(), s.strokes.begin());
   if (on_top) {
     for (std::size_t i = loaded.size(); i < s.strokes.size(); ++i) doc.history.push(s.strokes[i]);
   } else {

@@ -18,13 +18,15 @@ enum class StrokeTool {
 
 struct StrokePoint {
   float x = 0, y = 0;  // photo pixels (full resolution), pixel centres at integers
+  bool operator==(const StrokePoint&) const = default;
 };
 
 struct Stroke {
   StrokeTool tool = StrokeTool::tmask_add;
   float radius = 20.0f;   // photo pixels
   float hardness = 0.8f;  // 0..1: fraction of the radius painted at full strength, then a linear falloff
-  std::vector<StrokePoint> points;  // the brush path; one point is a dab
+  std::vector<StrokePoint> points;                 // the brush path; one point is a dab
+  bool operator==(const Stroke&) const = default;  // the same tool, brush and path, exactly
 };
 
 // Coverage of one stroke (0..1) at a mask pixel of a mask `scale` times the photo size: the brush
