@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "cv_bridge.hpp"
+#include "json_numbers.hpp"
 #include "retarget/error.hpp"
 
 namespace retarget {
@@ -256,15 +257,7 @@ const json& member(const json& obj, const char* key, const std::string& where) {
 }
 
 int as_int(const json& v, const std::string& what) {
-  if (!v.is_number_integer()) bad(what + " is not an integer");
-  if (v.is_number_unsigned()) {
-    if (v.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<int>::max()))
-      bad(what + " is out of range");
-  } else {
-    const auto n = v.get<std::int64_t>();
-    if (n < std::numeric_limits<int>::min() || n > std::numeric_limits<int>::max())
-      bad(what + " is out of range");
-  }
+  if (const char* problem = detail::json_number_problem<int>(v)) bad(what + " " + problem);
   return v.get<int>();
 }
 

@@ -3,13 +3,12 @@
 #include "retarget/session.hpp"
 
 #include <cmath>
-#include <cstdint>
 #include <fstream>
-#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <type_traits>
 
+#include "json_numbers.hpp"
 #include "retarget/atomic_file.hpp"
 #include "retarget/error.hpp"
 
@@ -45,25 +44,10 @@ template <class T>
 T get(const nlohmann::json& j, const char* key, const std::string& where) {
   if (!j.contains(key)) bad(where + " lacks \"" + key + "\"");
   const nlohmann::json& v = j.at(key);
-  const auto out_of_range = [&] { bad(where + " field \"" + key + "\" is out of range"); };
-  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
-    if (!v.is_number_integer()) bad(where + " field \"" + key + "\" is not an integer");
-    if (v.is_number_unsigned()) {
-      const auto u = v.get<std::uint64_t>();
-      if (u > static_cast<std::uint64_t>(std::numeric_limits<T>::max())) out_of_range();
-      return static_cast<T>(u);
-    }
-    const auto i = v.get<std::int64_t>();
-    if (i < 0 && std::is_unsigned_v<T>) out_of_range();
-    if constexpr (std::is_signed_v<T>)
-      if (i < std::numeric_limits<T>::min() || i > std::numeric_limits<T>::max()) out_of_range();
-    return static_cast<T>(i);
-  } else if constexpr (std::is_floating_point_v<T>) {
-    if (!v.is_number()) bad(where + " field \"" + key + "\" is not a number");
-    const double d = v.get<double>();
-    if (!std::isfinite(d) || std::fabs(d) > static_cast<double>(std::numeric_limits<T>::max()))
-      out_of_range();
-    return static_cast<T>(d);
+  if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
+    if (const char* problem = detail::json_number_problem<T>(v))
+      bad(where + " field \"" + key + "\" " + problem);
+    return v.get<T>();
   } else {
     try {
       return v.get<T>();
