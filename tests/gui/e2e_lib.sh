@@ -32,3 +32,17 @@ e2e_paint() {
   sleep 0.2
   xdotool mouseup 1
 }
+
+# e2e_find_window PID: sets $wid to the editor's window once it appears (20 s at most); fails (with
+# the caller's `fail`) when the program exits first or no window comes.
+e2e_find_window() {
+  local pid=$1
+  wid=""
+  for _ in $(seq 1 100); do
+    wid=$(xdotool search --name "Retarget Studio" 2>/dev/null | head -1 || true)
+    [[ -n "$wid" ]] && return 0
+    kill -0 "$pid" 2>/dev/null || fail "the program exited early"
+    sleep 0.2
+  done
+  fail "no window appeared"
+}

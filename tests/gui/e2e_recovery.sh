@@ -28,14 +28,7 @@ trap '[[ -n "$pid" ]] && kill $pid 2>/dev/null || true' EXIT
 start() {
   "$studio" "$work/photo.jpg" --method multiop --window 1200x760 >"$work/$1" 2>&1 &
   pid=$!
-  wid=""
-  for _ in $(seq 1 100); do
-    wid=$(xdotool search --name "Retarget Studio" 2>/dev/null | head -1 || true)
-    [[ -n "$wid" ]] && return 0
-    kill -0 $pid 2>/dev/null || fail "the program exited early"
-    sleep 0.2
-  done
-  fail "no window appeared"
+  e2e_find_window $pid
 }
 wait_log() {
   for _ in $(seq 1 $(($3 * 5))); do

@@ -33,14 +33,7 @@ elapsed() { echo $(( $(date +%s) - t0 )); }
 pid=$!
 trap 'kill $pid 2>/dev/null || true' EXIT
 
-wid=""
-for _ in $(seq 1 100); do
-  wid=$(xdotool search --name "Retarget Studio" 2>/dev/null | head -1 || true)
-  [[ -n "$wid" ]] && break
-  kill -0 $pid 2>/dev/null || fail "the program exited early"
-  sleep 0.2
-done
-[[ -n "$wid" ]] || fail "no window appeared"
+e2e_find_window $pid
 
 # Waits until the window title (which shows the engine's state) contains $1.
 wait_title() {
