@@ -257,12 +257,13 @@ void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, co
       nlohmann::json stages = stage_report(pipeline);
       stages.insert(stages.begin(), nlohmann::json{{"stage", "load"}, {"ms", round3(load_ms)}});
       stages.push_back({{"stage", "save"}, {"ms", round3(save_ms)}});
-      nlohmann::json levels = nlohmann::json::array();
-      if (r.synthesis)
-        for (const LevelReport& l : r.synthesis->levels)
+      const auto level_reports = [](const std::vector<LevelReport>& from) {
+        nlohmann::json levels = nlohmann::json::array();
+        for (const LevelReport& l : from)
           levels.push_back({{"level", l.level + 1},
                             {"width", l.width},
                             {"height", l.height},
+                            {"sites", l.sites},
                             {"iterations", l.iterations},
                             {"energies", l.energy},
                             {"max_reuse", l.max_reuse},
@@ -270,6 +271,10 @@ void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, co
                             {"refinement", l.refinement},
                             {"iteration_ms", l.iteration_ms},
                             {"ms", round3(l.ms)}});
+        return levels;
+      };
+      const nlohmann::json levels =
+          r.synthesis ? level_reports(r.synthesis->levels) : nlohmann::json::array();
       nlohmann::json report = {
           {"version", RETARGET_VERSION},
           {"input",
@@ -294,6 +299,7 @@ void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, co
           {"stages", stages},
           {"texture_ms", texture_report(r.texture_ms)},
           {"synthesis_levels", levels},
+          {"merge_levels", level_reports(r.merge_levels)},
           {"coherence",
            {{"plan", {{"mean", r.plan_coherence.mean}, {"worst", r.plan_coherence.worst}}},
             {"synthesis", {{"mean", r.synthesis_coherence.mean}, {"worst", r.synthesis_coherence.worst}}},

@@ -3,9 +3,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <string>
 
 #include "retarget/error.hpp"
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 #if defined(__SANITIZE_THREAD__)
 #include <opencv2/core/utility.hpp>
@@ -19,6 +24,39 @@ const bool opencv_loops_serial = (cv::setNumThreads(0), true);
 #endif
 
 namespace retarget {
+
+namespace {
+constexpr std::size_t kMappedBytes = std::size_t{4} << 20;  // from here on buffers are mapped
+}  // namespace
+
+template <class T>
+T* PixelAllocator<T>::allocate(std::size_t n) {
+  const std::size_t bytes = n * sizeof(T);
+#ifdef __linux__
+  if (bytes >= kMappedBytes) {
+    void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) throw std::bad_alloc();
+    madvise(p, bytes, MADV_HUGEPAGE);  // advice only: without it the buffer works the same
+    return static_cast<T*>(p);
+  }
+#endif
+  void* p = std::calloc(n, sizeof(T));
+  if (!p) throw std::bad_alloc();
+  return static_cast<T*>(p);
+}
+
+template <class T>
+void PixelAllocator<T>::deallocate(T* p, std::size_t n) {
+#ifdef __linux__
+  if (n * sizeof(T) >= kMappedBytes) {
+    munmap(p, n * sizeof(T));
+    return;
+  }
+#endif
+  std::free(p);
+}
+
+template struct PixelAllocator<std::byte>;
 
 Image::Image(int width, int height, int channels, SampleType type)
     : width_(width), height_(height), channels_(channels), type_(type) {

@@ -23,6 +23,7 @@ SynthesisOptions band_synthesis_options() {
   // windows cost little and win back much of what the exhaustive search finds.
   o.refine_radius = 64;
   o.refine_iterations = 4;
+  o.refine_later_radius = 8;
   return o;
 }
 

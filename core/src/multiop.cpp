@@ -231,14 +231,15 @@ struct Work {
             crop_columns(scaled, x0, len)};
   }
   Work removed(const std::vector<Seam>& seams) const {
-    const auto remove = [&](const Image& m) { return m.empty() ? Image() : remove_seams(m, seams); };
-    return {remove_seams(rgb, seams),
-            remove_seams(sig, seams),
-            remove_seams(labels, seams),
+    const std::vector<Seam> source = seams_in_source(seams, rgb.width());
+    const auto remove = [&](const Image& m) { return m.empty() ? Image() : remove_source_seams(m, source); };
+    return {remove_source_seams(rgb, source),
+            remove_source_seams(sig, source),
+            remove_source_seams(labels, source),
             remove(keep),
             remove(rigid),
             remove(must),
-            remove_seams(scaled, seams)};
+            remove_source_seams(scaled, source)};
   }
   Work inserted(const std::vector<Seam>& source_seams) const {
     const auto insert = [&](const Image& m) {
@@ -548,11 +549,12 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOpti
     SeamOp op{axis, false,
               find_seams(cur.image, seam_significance(cur.sig, cur.keep), seams, opt.seams,
                          sub_job(job, from, to))};
-    cur.image = remove_seams(cur.image, op.seams);
-    cur.sig = remove_seams(cur.sig, op.seams);
-    if (!cur.keep.empty()) cur.keep = remove_seams(cur.keep, op.seams);
-    if (!cur.whole.empty()) cur.whole = remove_seams(cur.whole, op.seams);
-    if (!cur.must.empty()) cur.must = remove_seams(cur.must, op.seams);
+    const std::vector<Seam> source = seams_in_source(op.seams, cur.sig.width());
+    cur.image = remove_source_seams(cur.image, source);
+    cur.sig = remove_source_seams(cur.sig, source);
+    if (!cur.keep.empty()) cur.keep = remove_source_seams(cur.keep, source);
+    if (!cur.whole.empty()) cur.whole = remove_source_seams(cur.whole, source);
+    if (!cur.must.empty()) cur.must = remove_source_seams(cur.must, source);
     ops.push_back(std::move(op));
     return;
   }

@@ -750,6 +750,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
     }
     case Stage::merge: {
       results_.plan_coherence = results_.synthesis_coherence = {};
+      results_.merge_levels.clear();
       results_.synthesis_discarded = false;
       if (!results_.synthesis) {
         results_.result = results_.initial;
@@ -764,6 +765,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
                       *results_.keep_out, *results_.keep};
         MergeResult r = merge(in, options_.merge, backend_instance(), job, {});
         results_.result = share(to_photo_layout(r.output, *results_.initial));
+        results_.merge_levels = std::move(r.synthesis.levels);
       }
       if (options_.synthesis_coherence_tolerance > 0) {
         job.check_cancel();

@@ -26,6 +26,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <mutex>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -34,7 +35,10 @@
 #include <sys/mman.h>
 #endif
 
+#include <opencv2/core/utility.hpp>
+
 #include "retarget/error.hpp"
+#include "seam_kernels.hpp"
 
 // Not under ThreadSanitizer: the clones' ifunc resolver runs while the dynamic loader relocates,
 // before the sanitizer's runtime has started, and crashes there.
@@ -48,13 +52,8 @@
 #endif
 
 namespace retarget {
-namespace {
+namespace detail {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-// One run of the forward-energy recurrence for n pixels of a row. `r` and `u` are the intensities
-// of this row and the row above, `p` the pixel costs, `mp` the row above of M; all point at the
-// first pixel of the run and are readable one element before and after it (the padding).
 // CU = |I(x+1) - I(x-1)| is the edge a removal creates in this row; a diagonal step adds the edge
 // it creates between the rows. Ties prefer straight down, then left, then right.
 RETARGET_VECTOR_CLONES void forward_run(const float* __restrict r, const float* __restrict u,
@@ -70,7 +69,6 @@ RETARGET_VECTOR_CLONES void forward_run(const float* __restrict r, const float* 
   }
 }
 
-// The predecessor offset (-1, 0, 1) that forward_run chose for pixel x (same arithmetic, same ties).
 int predecessor(const float* r, const float* u, const double* mp, int x) {
   const float left = r[x - 1], right = r[x + 1], up = u[x];
   const float cu = std::fabs(right - left);
@@ -83,6 +81,58 @@ int predecessor(const float* r, const float* u, const double* mp, int x) {
   if (c < m) d = 1;
   return d;
 }
+
+ReservedCosts reserved_costs(int height, float weight) {
+  // C exceeds every ordinary path cost: per row at most weight*1 + 2 (see the file comment).
+  const double bound = static_cast<double>(height) * (static_cast<double>(weight) + 2.0) + 1.0;
+  ReservedCosts c;
+  c.big = static_cast<float>(std::exp2(std::ceil(std::log2(bound))));
+  // Above any path of protected, discarded (-big) and ordinary pixels: a span of 2 * H * big.
+  c.rigid =
+      static_cast<float>(std::exp2(std::ceil(std::log2(2.0 * static_cast<double>(height) * c.big + bound))));
+  return c;
+}
+
+float pixel_cost(float s, const ReservedCosts& reserved, float weight) {
+  return s >= kRigidSignificance ? reserved.rigid
+         : s >= 1.0f             ? reserved.big
+         : s <= 0.0f             ? -reserved.big
+                                 : weight * s;
+}
+
+namespace {
+template <class T>
+void typed_intensity_row(const Image& image, int y, float* out) {
+  const T* p = image.row<T>(y);
+  const int c = image.channels();
+  const float unit =
+      std::is_floating_point_v<T> ? 1.0f : 1.0f / static_cast<float>(std::numeric_limits<T>::max());
+  for (int x = 0; x < image.width(); ++x, p += c) {
+    const float v = c >= 3 ? 0.299f * static_cast<float>(p[0]) + 0.587f * static_cast<float>(p[1]) +
+                                 0.114f * static_cast<float>(p[2])
+                           : static_cast<float>(p[0]);
+    const float i = v * unit;
+    out[x] = i > 0.0f ? (i < 1.0f ? i : 1.0f) : 0.0f;  // written so that NaN becomes 0
+  }
+}
+}  // namespace
+
+void intensity_row(const Image& image, int y, float* out) {
+  switch (image.type()) {
+    case SampleType::u8: typed_intensity_row<std::uint8_t>(image, y, out); break;
+    case SampleType::u16: typed_intensity_row<std::uint16_t>(image, y, out); break;
+    case SampleType::f32: typed_intensity_row<float>(image, y, out); break;
+  }
+}
+
+}  // namespace detail
+
+namespace {
+
+using detail::forward_run;
+using detail::predecessor;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // The carver's big buffer. On Linux it asks for transparent huge pages: the update jumps from row
 // to row (32 KiB apart at 2048 px), so huge pages save most TLB misses and page faults.
@@ -120,23 +170,6 @@ class PixelBuffer {
   std::vector<T> fallback_;
 };
 
-// Writes the intensities of row y in [0,1] (Rec. 601 luminance for colour, the grey channel
-// otherwise, alpha ignored; NaN counts as 0) to out[x].lum.
-template <class T, class Cell>
-void intensity_row(const Image& image, int y, Cell* out) {
-  const T* p = image.row<T>(y);
-  const int c = image.channels();
-  const float unit =
-      std::is_floating_point_v<T> ? 1.0f : 1.0f / static_cast<float>(std::numeric_limits<T>::max());
-  for (int x = 0; x < image.width(); ++x, p += c) {
-    const float v = c >= 3 ? 0.299f * static_cast<float>(p[0]) + 0.587f * static_cast<float>(p[1]) +
-                                 0.114f * static_cast<float>(p[2])
-                           : static_cast<float>(p[0]);
-    const float i = v * unit;
-    out[x].lum = i > 0.0f ? (i < 1.0f ? i : 1.0f) : 0.0f;  // written so that NaN becomes 0
-  }
-}
-
 // The working state of find_seams: per pixel its intensity, its cost and its cumulative cost M,
 // interleaved so that the part of a row an update reads is one contiguous stretch of memory.
 // Removing a seam moves no pixels: it records a hole per row, and every kHoles seams all rows are
@@ -155,25 +188,15 @@ class Carver {
     for (auto* v : {&tr_, &tu_, &tp_}) v->resize(w_ + 2);
     for (auto* v : {&tm_, &told_, &tout_, &zero_}) v->assign(w_ + 2, 0.0);
 
-    // C exceeds every ordinary path cost: per row at most weight*1 + 2 (see the file comment).
-    const double bound = static_cast<double>(h_) * (static_cast<double>(weight) + 2.0) + 1.0;
-    const float big = static_cast<float>(std::exp2(std::ceil(std::log2(bound))));
-    // Above any path of protected, discarded (-big) and ordinary pixels: a span of 2 * H * big.
-    const float rigid =
-        static_cast<float>(std::exp2(std::ceil(std::log2(2.0 * static_cast<double>(h_) * big + bound))));
+    const detail::ReservedCosts reserved = detail::reserved_costs(h_, weight);
+    std::vector<float> lum(w_);
     for (int y = 0; y < h_; ++y) {
       Cell* row = cells(y);
-      switch (image.type()) {
-        case SampleType::u8: intensity_row<std::uint8_t>(image, y, row); break;
-        case SampleType::u16: intensity_row<std::uint16_t>(image, y, row); break;
-        case SampleType::f32: intensity_row<float>(image, y, row); break;
-      }
+      detail::intensity_row(image, y, lum.data());
       const float* s = significance.row<float>(y);
       for (int x = 0; x < w_; ++x) {
-        row[x].cost = s[x] >= kRigidSignificance ? rigid
-                      : s[x] >= 1.0f             ? big
-                      : s[x] <= 0.0f             ? -big
-                                                 : weight * s[x];
+        row[x].lum = lum[x];
+        row[x].cost = detail::pixel_cost(s[x], reserved, weight);
         row[x].m = kInf;
       }
     }
@@ -400,30 +423,37 @@ class Survivors {
 };
 
 template <class T>
-void insert_rows(const Image& image, const std::vector<Seam>& seams, Resample mode, Image& out) {
+void insert_row(const Image& image, const std::vector<Seam>& seams, Resample mode, int y,
+                std::vector<std::uint8_t>& marked, T* dst) {
   const int w = image.width(), c = image.channels();
-  std::vector<std::uint8_t> marked(w);
-  for (int y = 0; y < image.height(); ++y) {
-    std::fill(marked.begin(), marked.end(), 0);
-    for (const Seam& s : seams) marked[s[y]] = 1;
-    const T* src = image.row<T>(y);
-    T* dst = out.row<T>(y);
-    for (int x = 0; x < w; ++x) {
-      const T* p = src + x * c;
-      for (int k = 0; k < c; ++k) *dst++ = p[k];
-      if (!marked[x]) continue;
-      // The new pixel sits between x and x+1; at the last column it duplicates.
-      const T* q = x + 1 < w ? p + c : p;
-      for (int k = 0; k < c; ++k) {
-        if (mode == Resample::nearest)
-          *dst++ = p[k];
-        else if constexpr (std::is_floating_point_v<T>)
-          *dst++ = static_cast<T>(0.5f * (p[k] + q[k]));
-        else
-          *dst++ = static_cast<T>((static_cast<unsigned>(p[k]) + q[k] + 1) / 2);
-      }
+  std::fill(marked.begin(), marked.end(), 0);
+  for (const Seam& s : seams) marked[s[y]] = 1;
+  const T* src = image.row<T>(y);
+  for (int x = 0; x < w; ++x) {
+    const T* p = src + x * c;
+    for (int k = 0; k < c; ++k) *dst++ = p[k];
+    if (!marked[x]) continue;
+    // The new pixel sits between x and x+1; at the last column it duplicates.
+    const T* q = x + 1 < w ? p + c : p;
+    for (int k = 0; k < c; ++k) {
+      if (mode == Resample::nearest)
+        *dst++ = p[k];
+      else if constexpr (std::is_floating_point_v<T>)
+        *dst++ = static_cast<T>(0.5f * (p[k] + q[k]));
+      else
+        *dst++ = static_cast<T>((static_cast<unsigned>(p[k]) + q[k] + 1) / 2);
     }
   }
+}
+
+// Rows are independent: bands of them on OpenCV's threads.
+template <class T>
+void insert_rows(const Image& image, const std::vector<Seam>& seams, Resample mode, Image& out) {
+  cv::parallel_for_(cv::Range(0, (image.height() + 31) / 32), [&](const cv::Range& bands) {
+    std::vector<std::uint8_t> marked(image.width());
+    for (int y = bands.start * 32; y < std::min(image.height(), bands.end * 32); ++y)
+      insert_row(image, seams, mode, y, marked, out.row<T>(y));
+  });
 }
 
 }  // namespace
@@ -450,6 +480,12 @@ std::vector<Seam> find_seams(const Image& image, const Image& significance, int 
                     "significance is NaN at (" + std::to_string(x) + ", " + std::to_string(y) + ")");
   }
 
+  if (options.exact_max_side < 0)
+    throw Error(ErrorKind::usage,
+                "exact_max_side " + std::to_string(options.exact_max_side) + " is negative");
+  if (count > 0 && options.exact_max_side > 0 &&
+      std::max(image.width(), image.height()) > options.exact_max_side)
+    return detail::coarse_to_fine_seams(image, significance, count, options, job);
   std::vector<Seam> seams(count);
   if (count == 0) return seams;
   job.check_cancel();
@@ -483,11 +519,14 @@ std::vector<Seam> seams_in_source(const std::vector<Seam>& sequential, int width
                                           ", outside 0.." + std::to_string(width - i - 1));
   }
   std::vector<Seam> source(count, Seam(height));
-  Survivors survivors(width);
-  for (int y = 0; y < height; ++y) {
-    survivors.reset();
-    for (int i = 0; i < count; ++i) source[i][y] = survivors.take(sequential[i][y]);
-  }
+  // Rows are independent: bands of them on OpenCV's threads, each with its own tree.
+  cv::parallel_for_(cv::Range(0, (height + 63) / 64), [&](const cv::Range& bands) {
+    Survivors survivors(width);
+    for (int y = bands.start * 64; y < std::min(height, bands.end * 64); ++y) {
+      survivors.reset();
+      for (int i = 0; i < count; ++i) source[i][y] = survivors.take(sequential[i][y]);
+    }
+  });
   return source;
 }
 
@@ -505,30 +544,61 @@ Image remove_seams(const Image& image, const std::vector<Seam>& sequential) {
         throw Error(ErrorKind::usage, "seam " + std::to_string(i) + " is not connected between rows " +
                                           std::to_string(y - 1) + " and " + std::to_string(y));
   }
-  // One pass over the pixels: mark the removed source columns per row, then compact.
-  const std::vector<Seam> source = seams_in_source(sequential, image.width());
+  return remove_source_seams(image, seams_in_source(sequential, image.width()));
+}
+
+Image remove_source_seams(const Image& image, const std::vector<Seam>& source) {
+  if (image.empty()) throw Error(ErrorKind::usage, "remove_source_seams: the image is empty");
+  const int count = static_cast<int>(source.size());
+  if (count == 0) return image;
+  if (count >= image.width())
+    throw Error(ErrorKind::usage, "cannot remove " + std::to_string(count) + " seams from an image " +
+                                      std::to_string(image.width()) + " pixels wide");
+  for (int i = 0; i < count; ++i) check_seam_count(source[i].size(), image.height(), i, "removal");
   Image out(image.width() - count, image.height(), image.channels(), image.type());
   const std::size_t px = static_cast<std::size_t>(image.channels()) * sample_size(image.type());
-  std::vector<std::uint8_t> removed(image.width());
-  for (int y = 0; y < image.height(); ++y) {
-    std::fill(removed.begin(), removed.end(), 0);
-    for (const Seam& s : source) removed[s[y]] = 1;
-    const std::byte* src = image.row<std::byte>(y);
-    std::byte* dst = out.row<std::byte>(y);
-    int x = 0;
-    while (x < image.width()) {
-      if (removed[x]) {
-        ++x;
+  // One pass over the pixels per row: mark the removed columns, then copy the runs between them.
+  // A row with a column out of range or removed twice is reported after the parallel loop.
+  std::vector<int> bad_rows;
+  std::mutex bad_mutex;
+  cv::parallel_for_(cv::Range(0, (image.height() + 31) / 32), [&](const cv::Range& bands) {
+    std::vector<std::uint8_t> removed(image.width());
+    for (int y = bands.start * 32; y < std::min(image.height(), bands.end * 32); ++y) {
+      std::fill(removed.begin(), removed.end(), 0);
+      bool ok = true;
+      for (const Seam& s : source) {
+        const int x = s[y];
+        if (x < 0 || x >= image.width() || removed[x]) {
+          ok = false;
+          break;
+        }
+        removed[x] = 1;
+      }
+      if (!ok) {
+        const std::lock_guard<std::mutex> lock(bad_mutex);
+        bad_rows.push_back(y);
         continue;
       }
-      int end = x;
-      while (end < image.width() && !removed[end]) ++end;
-      const std::size_t bytes = px * (end - x);
-      std::memcpy(dst, src + px * x, bytes);
-      dst += bytes;
-      x = end;
+      const std::byte* src = image.row<std::byte>(y);
+      std::byte* dst = out.row<std::byte>(y);
+      int x = 0;
+      while (x < image.width()) {
+        if (removed[x]) {
+          ++x;
+          continue;
+        }
+        int end = x;
+        while (end < image.width() && !removed[end]) ++end;
+        const std::size_t bytes = px * (end - x);
+        std::memcpy(dst, src + px * x, bytes);
+        dst += bytes;
+        x = end;
+      }
     }
-  }
+  });
+  if (!bad_rows.empty())
+    throw Error(ErrorKind::usage, "removal seams leave the image or meet in row " +
+                                      std::to_string(*std::min_element(bad_rows.begin(), bad_rows.end())));
   return out;
 }
 

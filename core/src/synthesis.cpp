@@ -76,7 +76,9 @@ LevelReport synthesize_level(const CheckedInputs& in, const Regions& regions, co
     for (int k = 0; k < max_it; ++k) {
       job.check_cancel();
       const auto iteration_start = Clock::now();
-      choose_windows(lv, sites, refining, k, fraction, options.refine_radius, st);
+      const int radius =
+          k > 0 && options.refine_later_radius > 0 ? options.refine_later_radius : options.refine_radius;
+      choose_windows(lv, sites, refining, k, fraction, radius, st);
       const int changed = m_step(lv, sites, groups, omega, beta, backend, st, job);
       // The new matches against O^{k-1}, between the two steps.
       job.check_cancel();
@@ -159,6 +161,9 @@ void validate(const SynthesisOptions& o) {
     usage("synthesis refine_iterations " + std::to_string(o.refine_iterations) + " is out of range 1..1000");
   if (o.refine_radius < 1 || o.refine_radius > 256)
     usage("synthesis refine_radius " + std::to_string(o.refine_radius) + " is out of range 1..256");
+  if (o.refine_later_radius < 0 || o.refine_later_radius > 256)
+    usage("synthesis refine_later_radius " + std::to_string(o.refine_later_radius) +
+          " is out of range 0..256");
   if (!(o.refine_omega < 1e30f))
     usage("synthesis refine_omega " + std::to_string(o.refine_omega) +
           " is out of range (negative: the finest level's omega, else 0..1e30)");

@@ -116,26 +116,31 @@ class CpuBackend final : public SynthesisBackend {
   // Context of one nearest_neighbours call shared by its threads (read-only).
   struct Query {
     const SearchRequest* rq;
-    const float* mu;  // 1 + β·t_q per exemplar pixel
-    float eps;        // error bound of one projection difference
-    float res_eps;    // error bound of one residual-norm difference
+    float eps;      // error bound of one projection difference
+    float res_eps;  // error bound of one residual-norm difference
   };
 
   void project(const float* rows, std::size_t row_stride, float* out) const;
   Match search(const Query& qc, std::size_t site, Scratch& sc, const JobControl& job) const;
   float residual(const float* rows, std::size_t row_stride) const;
+  void prepare_tables(const SearchRequest& rq, const JobControl& job);
 
   int threads_;
   int ew_ = 0, eh_ = 0, patch_ = 0, r_ = 0;
   Buffer<float> ex4_;           // exemplar as RGBX (X = 0): one 4-lane vector per pixel
   Buffer<std::uint8_t> valid_;  // candidate centres
-  Buffer<float> mu_;            // 1 + β·t_q of the current search
   std::vector<float> xs_, ys_;  // normalized coordinate of each exemplar column / row
   int dims_ = 0;                // principal components in use (0 for tiny exemplars)
   std::vector<float> basis_;    // dims_ rows over the RGBX patch layout (X weights 0)
   Buffer<float> proj_;          // dims_ planes of ew_*eh_: projections of full patches (only
                                 // the centres where a whole patch fits are written)
   Buffer<float> residual_;      // per centre: ‖(I − UUᵀ)(patch − mean)‖, the part the basis misses
+  // proj_ and residual_ are filled in tiles of kTile x kTile centres when a search window first
+  // reaches them: a refinement level's local windows (and the merge's thin band) reach a small
+  // part of a large exemplar, whose whole tables cost seconds at 24 MP.
+  static constexpr int kTile = 32;
+  int tiles_x_ = 0, tiles_y_ = 0;
+  std::vector<std::uint8_t> tile_ready_;
   std::vector<double> basis_d_, mean_d_;  // the orthonormal basis U and sample mean, RGB layout
   float ex_max_ = 1.0f;                   // largest |value| in the exemplar
   bool ready_ = false;
@@ -321,19 +326,57 @@ void CpuBackend::begin_level(const ExemplarLevel& ex, const JobControl& job) {
     for (int p = 0; p < patch_ * patch_; ++p)
       for (int k = 0; k < 3; ++k) b[4 * p + k] = static_cast<float>(e[3 * p + k]);
   }
-  float* proj = proj_.reserve(static_cast<std::size_t>(dims_) * npix);
-  float* res = residual_.reserve(npix);
-  detail::parallel_chunks(fh, 4, threads_, job, [&](int y0, int y1) {
-    float out[kDims];
-    for (int y = r_ + y0; y < r_ + y1; ++y)
-      for (int x = r_; x < ew_ - r_; ++x) {
-        const float* rows = ex4 + 4 * (static_cast<std::size_t>(y - r_) * ew_ + x - r_);
-        project(rows, 4 * static_cast<std::size_t>(ew_), out);
-        for (int j = 0; j < dims_; ++j) proj[j * npix + static_cast<std::size_t>(y) * ew_ + x] = out[j];
-        res[static_cast<std::size_t>(y) * ew_ + x] = residual(rows, 4 * static_cast<std::size_t>(ew_));
-      }
-  });
+  proj_.reserve(static_cast<std::size_t>(dims_) * npix);
+  residual_.reserve(npix);
+  tiles_x_ = (ew_ + kTile - 1) / kTile;
+  tiles_y_ = (eh_ + kTile - 1) / kTile;
+  tile_ready_.assign(static_cast<std::size_t>(tiles_x_) * tiles_y_, 0);
   ready_ = true;
+}
+
+void CpuBackend::prepare_tables(const SearchRequest& rq, const JobControl& job) {
+  if (dims_ == 0) return;
+  // The tiles that some window reaches, by a 2-D difference array over the tile grid: a window
+  // covers a rectangle of tiles, and whole-exemplar windows would otherwise cost sites x tiles.
+  const int tx = tiles_x_, ty = tiles_y_;
+  std::vector<std::int32_t> wanted(static_cast<std::size_t>(tx + 1) * (ty + 1), 0);
+  for (const SearchWindow& w : rq.windows) {
+    const int a = w.x0 / kTile, b = w.x1 / kTile + 1, c = w.y0 / kTile, d = w.y1 / kTile + 1;
+    wanted[static_cast<std::size_t>(c) * (tx + 1) + a] += 1;
+    wanted[static_cast<std::size_t>(c) * (tx + 1) + b] -= 1;
+    wanted[static_cast<std::size_t>(d) * (tx + 1) + a] -= 1;
+    wanted[static_cast<std::size_t>(d) * (tx + 1) + b] += 1;
+  }
+  std::vector<int> todo;
+  for (int y = 0; y <= ty; ++y)
+    for (int x = 0; x <= tx; ++x) {
+      std::int32_t& v = wanted[static_cast<std::size_t>(y) * (tx + 1) + x];
+      if (x > 0) v += wanted[static_cast<std::size_t>(y) * (tx + 1) + x - 1];
+      if (y > 0) v += wanted[static_cast<std::size_t>(y - 1) * (tx + 1) + x];
+      if (x > 0 && y > 0) v -= wanted[static_cast<std::size_t>(y - 1) * (tx + 1) + x - 1];
+      if (x < tx && y < ty && v > 0 && !tile_ready_[static_cast<std::size_t>(y) * tx + x])
+        todo.push_back(y * tx + x);
+    }
+  const std::size_t npix = static_cast<std::size_t>(ew_) * eh_;
+  const float* ex4 = ex4_.data();
+  float* proj = proj_.data();
+  float* res = residual_.data();
+  detail::parallel_chunks(static_cast<int>(todo.size()), 1, threads_, job, [&](int t0, int t1) {
+    float out[kDims];
+    for (int t = t0; t < t1; ++t) {
+      const int x0 = std::max(r_, todo[t] % tx * kTile), y0 = std::max(r_, todo[t] / tx * kTile);
+      const int x1 = std::min(ew_ - r_, (todo[t] % tx + 1) * kTile),
+                y1 = std::min(eh_ - r_, (todo[t] / tx + 1) * kTile);
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+          const float* rows = ex4 + 4 * (static_cast<std::size_t>(y - r_) * ew_ + x - r_);
+          project(rows, 4 * static_cast<std::size_t>(ew_), out);
+          for (int j = 0; j < dims_; ++j) proj[j * npix + static_cast<std::size_t>(y) * ew_ + x] = out[j];
+          res[static_cast<std::size_t>(y) * ew_ + x] = residual(rows, 4 * static_cast<std::size_t>(ew_));
+        }
+      tile_ready_[static_cast<std::size_t>(todo[t])] = 1;  // one thread per tile: a byte of its own
+    }
+  });
 }
 
 Match CpuBackend::search(const Query& qc, std::size_t site, Scratch& sc, const JobControl& job) const {
@@ -451,10 +494,13 @@ Match CpuBackend::search(const Query& qc, std::size_t site, Scratch& sc, const J
         bound[i] += (1.0f - 1e-4f) * (d * (d - two_res_eps));
       }
     }
-    const float* mu = qc.mu + static_cast<std::size_t>(qy) * ew_ + xa;
+    // μ from the counts here rather than from a table of the whole exemplar: the M-step searches
+    // in many groups, and a refinement level's windows reach a small part of a large exemplar.
+    const std::int32_t* count = rq.counts.data() + static_cast<std::size_t>(qy) * ew_ + xa;
     const std::uint8_t* valid = valid_all + static_cast<std::size_t>(qy) * ew_ + xa;
     for (int i = 0; i < m; ++i)
-      if (mu[i] * bound[i] <= best.cost && (any_candidate || valid[i])) consider(xa + i, qy);
+      if ((1.0f + beta * static_cast<float>(count[i])) * bound[i] <= best.cost && (any_candidate || valid[i]))
+        consider(xa + i, qy);
     return true;
   };
 
@@ -491,21 +537,22 @@ void CpuBackend::nearest_neighbours(const SearchRequest& rq, std::span<Match> ma
       throw Error(ErrorKind::usage, "cpu synthesis backend: site " + std::to_string(i) +
                                         " or its window does not fit the images");
   }
-  float* mu = mu_.reserve(rq.counts.size());
-  for (std::size_t q = 0; q < rq.counts.size(); ++q)
-    mu[q] = 1.0f + rq.beta * static_cast<float>(rq.counts[q]);
+  prepare_tables(rq, job);
   // A projection is a sum of 4·patch² products of values bounded by `largest`; its float error is
   // below len·2^-24·‖patch‖, and a difference of two carries twice that (doubled again for slack).
+  // Only the sites' patches of the output are compared.
   float largest = ex_max_;
-  for (int y = 0; y < rq.output.height; ++y) {
-    const float* o = view_row<float>(rq.output, y);
-    for (int i = 0; i < 3 * rq.output.width; ++i) largest = std::max(largest, std::abs(o[i]));
-  }
+  for (const PatchSite& s : rq.sites)
+    for (int y = s.y + s.y0; y <= s.y + s.y1; ++y) {
+      const float* o = view_row<float>(rq.output, y);
+      for (int i = 3 * (s.x + s.x0); i < 3 * (s.x + s.x1 + 1); ++i)
+        largest = std::max(largest, std::abs(o[i]));
+    }
   const float len = 4.0f * patch_ * patch_;
   // Residual norms are exact in double up to about sqrt(d3·2^-53)·‖patch‖; rounding them to
   // float adds 2^-24 relative. 1e-6 of the largest possible norm covers both with a wide margin.
   const float res_eps = 1e-6f * 2.0f * std::sqrt(3.0f * patch_ * patch_) * largest;
-  const Query qc{&rq, mu, 4.0f * len * std::ldexp(1.0f, -24) * std::sqrt(3.0f * patch_ * patch_) * largest,
+  const Query qc{&rq, 4.0f * len * std::ldexp(1.0f, -24) * std::sqrt(3.0f * patch_ * patch_) * largest,
                  res_eps};
   detail::parallel_chunks(static_cast<int>(ns), 8, threads_, job, [&](int b, int e) {
     Scratch sc;

@@ -136,6 +136,8 @@ TEST_F(CliTest, WritesPlanReportAndDumps) {
   EXPECT_EQ(report["output"]["width"], 300);
   EXPECT_EQ(report["method"], "synthesis");  // the default
   EXPECT_EQ(report["synthesis_levels"].size(), 3u);
+  ASSERT_TRUE(report["merge_levels"].is_array());  // empty where the whole image was synthesized
+  for (const auto& l : report["merge_levels"]) EXPECT_GT(l["sites"].get<int>(), 0);
   EXPECT_GT(report["peak_rss_mib"].get<double>(), 1.0);  // getrusage's peak, in MiB
   std::vector<std::string> stages;
   for (const auto& s : report["stages"]) {

@@ -454,6 +454,9 @@ TEST(Synthesis, RejectsBadInputWithUsageErrors) {
   o.refine_iterations = 0;
   expect_usage(good, o);
   o = {};
+  o.refine_later_radius = -1;
+  expect_usage(good, o);
+  o = {};
   o.refine_omega = std::numeric_limits<float>::quiet_NaN();
   expect_usage(good, o);
   bad = scaled_input(blob_texture(6, 6, 1), {}, 5, 5);  // smaller than a patch
@@ -545,6 +548,36 @@ TEST(Synthesis, ExemplarWithinExhaustiveMaxSideKeepsThePaperPath) {
   EXPECT_TRUE(r.levels.back().refinement);
   EXPECT_EQ(r.levels.back().exemplar_width, 120);
   EXPECT_EQ(r.levels.end()[-2].exemplar_width, 60);
+}
+
+// refine_later_radius: a refinement level's first iteration searches ±refine_radius, the later
+// ones ±refine_later_radius (one penalty group: one search call per iteration).
+TEST(Synthesis, LaterRefinementIterationsSearchTheirOwnRadius) {
+  const Image ex = blob_texture(240, 160, 22);
+  const SynthesisInput in = scaled_input(ex, lower_mask(240, 160, 0.4), 160, 160);
+  SynthesisOptions o;
+  o.exhaustive_max_side = 64;
+  o.refine_iterations = 3;
+  o.refine_radius = 6;
+  o.refine_later_radius = 2;
+  o.penalty_groups = 1;
+  o.tolerance = 0.0;
+  RecordingBackend rec;
+  const SynthesisResult r = synthesize(in, o, rec);
+  int refinement_levels = 0;
+  for (std::size_t l = 0; l < r.levels.size(); ++l) {
+    if (!r.levels[l].refinement) continue;
+    ++refinement_levels;
+    const auto& calls = rec.levels[l].calls;
+    ASSERT_EQ(static_cast<int>(calls.size()), r.levels[l].iterations) << "level " << l;
+    EXPECT_GT(calls.front().max_reach, o.refine_later_radius) << "level " << l;
+    EXPECT_LE(calls.front().max_reach, o.refine_radius) << "level " << l;
+    for (std::size_t k = 1; k < calls.size(); ++k) {
+      EXPECT_LE(calls[k].max_reach, o.refine_later_radius) << "level " << l << " iteration " << k;
+      EXPECT_LE(calls[k].max_area, 5 * 5) << "level " << l << " iteration " << k;
+    }
+  }
+  EXPECT_EQ(refinement_levels, 2);
 }
 
 TEST(Synthesis, LargePhotoRefinesTheWorkingResolutionWithLocalSearches) {

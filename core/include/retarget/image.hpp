@@ -3,6 +3,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <new>
 #include <vector>
 
 namespace retarget {
@@ -23,6 +24,32 @@ struct ImageView {
   SampleType type = SampleType::u8;
   std::size_t stride = 0;  // bytes from one row to the next
 };
+
+// The allocator of image buffers: zeroed memory without a second zeroing pass, and buffers of a
+// few MiB and more mapped directly with transparent huge pages asked for. A 24 MP photo's stages
+// allocate and free gigabytes; in 4 KiB pages the first touch of each page (a fault, slow in
+// virtual machines) cost more CPU time than the plan's search.
+template <class T>
+struct PixelAllocator {
+  using value_type = T;
+  PixelAllocator() = default;
+  template <class U>
+  PixelAllocator(const PixelAllocator<U>&) {}
+  T* allocate(std::size_t n);
+  void deallocate(T* p, std::size_t n);
+  // Value-initialization (vector::resize) leaves the already zeroed memory alone.
+  template <class U>
+  void construct(U*) {}
+  template <class U, class... A>
+  void construct(U* p, A&&... args) {
+    ::new (static_cast<void*>(p)) U(static_cast<A&&>(args)...);
+  }
+  template <class U>
+  bool operator==(const PixelAllocator<U>&) const {
+    return true;
+  }
+};
+extern template struct PixelAllocator<std::byte>;
 
 // An owning, tightly packed, interleaved image (rows of width*channels samples, no padding).
 // Channel order is grey, grey+alpha, RGB or RGBA. Float images hold values in [0,1] by convention.
@@ -62,7 +89,7 @@ class Image {
   int height_ = 0;
   int channels_ = 0;
   SampleType type_ = SampleType::u8;
-  std::vector<std::byte> data_;
+  std::vector<std::byte, PixelAllocator<std::byte>> data_;
 };
 
 // Converts between sample types: u8 <-> u16 scale by 257, integer -> f32 maps to [0,1],

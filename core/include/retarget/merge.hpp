@@ -31,7 +31,10 @@ struct MergeInput {
 // a thin band has few sites). Where the band vanishes at the working resolution, the refinement
 // windows start at the BackwardMap coordinate. Measured on a 2048x1536 photo to half width (18355
 // band sites, 2-core CPU): exhaustive at full resolution 14.4 s, final energy (Eq. 4) 448; this rule
-// 3.7 s, 502 (±8 px, 2 iterations: 2.2 s, 692).
+// 3.7 s, 502 (±8 px, 2 iterations: 2.2 s, 692). The iterations after a refinement level's first
+// search ±8 px: on a 6000x4000 photo to half width (32865 band sites at full size) the band took
+// 11.4 s at ±64 throughout and takes 5.9 s so, its final energy 859 against 914, and the results
+// differ in 0.001 % of the pixels by more than 30 of 255.
 SynthesisOptions band_synthesis_options();
 
 struct MergeOptions {

@@ -108,6 +108,7 @@ struct PipelineResults {
   ImagePtr initial, tmask_out, keep_out, backward_map, before_merge, result;
   std::vector<ImagePtr> levels;  // the last iteration of each synthesis level, coarsest first
   std::shared_ptr<const SynthesisResult> synthesis;  // levels' reports (output moved out)
+  std::vector<LevelReport> merge_levels;             // the band synthesis' levels (empty: no band)
   std::string global_method;                         // "manifold_ranking" or "hierarchical"
   std::string backend;                               // the synthesis backend that ran, e.g. "cpu"
   std::string note;                                  // a line for the user, e.g. a backend fallback

@@ -25,6 +25,11 @@ struct SeamOptions {
   // removal creates (intensities in [0,1]). 1 and 0 in the map are hard protect/discard.
   float significance_weight = 4.0f;
   bool forward_energy = true;
+  // Images whose larger side exceeds this (0: none) find their seams on a copy of this size, and
+  // each seam is then followed at full resolution within a corridor of its footprint widened by
+  // the scale factor plus one pixel on each side. The exact search costs the seam count times the
+  // area, which at 24 MP took 20 s; the corridors cost the seam count times the height.
+  int exact_max_side = 1536;
 };
 
 // Finds `count` seams removed one after another from an image of width W (0 <= count <= W; with
@@ -34,8 +39,10 @@ struct SeamOptions {
 // size. Protected pixels (significance >= 1) are crossed only when no seam can avoid them;
 // discarded ones (<= 0) are taken first. Rigid pixels (>= kRigidSignificance) are crossed only
 // when no seam can avoid them at any cost: a seam crosses any number of protected pixels first (a
-// kept piece beside a protected band that spans the photo stays whole). Reports Progress{stage "seams"} and
-// honours cancellation. Throws Error(usage) for mismatched sizes or count out of range.
+// kept piece beside a protected band that spans the photo stays whole). An image larger than
+// options.exact_max_side gets the coarse-to-fine seams described there: each is a minimum seam
+// within its corridor. Reports Progress{stage "seams"} and honours cancellation. Throws Error(usage) for
+// mismatched sizes or count out of range.
 std::vector<Seam> find_seams(const Image& image, const Image& significance, int count,
                              const SeamOptions& options = {}, const JobControl& job = {});
 
@@ -43,6 +50,11 @@ std::vector<Seam> find_seams(const Image& image, const Image& significance, int 
 // Error(usage) for seams of the wrong length, outside the image, not connected, or as many as the
 // width (nothing would be left).
 Image remove_seams(const Image& image, const std::vector<Seam>& sequential);
+
+// remove_seams for seams already mapped to source coordinates (seams_in_source), so that several
+// images carved by the same seams map them once. Throws Error(usage) for seams of the wrong
+// length, as many as the width, or leaving the image or meeting in a row.
+Image remove_source_seams(const Image& image, const std::vector<Seam>& source);
 
 // Maps sequential seams back to the coordinates of the image they were found on: the result is
 // `count` seams of that image, pairwise disjoint in every row. Used for insertion.

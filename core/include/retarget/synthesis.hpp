@@ -111,6 +111,9 @@ struct SynthesisOptions {
   // search's bounds prune most of the window); 16 lowers it 9 % more for 1.5x the time.
   int refine_iterations = 2;
   int refine_radius = 8;
+  // The radius of a refinement level's iterations after its first (0: refine_radius). The first
+  // corrects the upsampled matches; the later ones only polish what it found.
+  int refine_later_radius = 0;
   // ω of Eq. 3 at the refinement levels; negative: the finest level's (omega.back()).
   float refine_omega = -1.0f;
 };
