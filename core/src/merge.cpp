@@ -48,7 +48,7 @@ Image boundary_band(const Image& mask, int radius) {
   return band;
 }
 
-MergeResult merge(const MergeInput& input, const MergeOptions& options, SynthesisBackend& backend,
+MergeResult merge(MergeInput input, const MergeOptions& options, SynthesisBackend& backend,
                   const JobControl& job, const PreviewSink& preview) {
   if (input.result.empty()) throw Error(ErrorKind::usage, "merge result image is empty");
   if (input.result_mask.width() != input.result.width() ||
@@ -70,12 +70,12 @@ MergeResult merge(const MergeInput& input, const MergeOptions& options, Synthesi
   SynthesisOptions so = options.synthesis;
   so.whole_image_threshold = 2.0f;  // the band is the point; never widen it to the whole image
   SynthesisInput in;
-  in.exemplar = input.original;  // whole original, empty mask = all of it
-  in.initial = input.result;
+  in.exemplar = std::move(input.original);  // whole original, empty mask = all of it
+  in.initial = std::move(input.result);
   in.initial_mask = out.band;
-  in.backward_map = input.backward_map;
-  in.initial_keep = input.keep;
-  in.exemplar_keep = input.original_keep;
+  in.backward_map = std::move(input.backward_map);
+  in.initial_keep = std::move(input.keep);
+  in.exemplar_keep = std::move(input.original_keep);
   // Same stop token; progress is reported as the "merge" stage.
   JobControl band_job{job.stop, {}};
   if (job.on_progress)

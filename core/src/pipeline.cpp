@@ -358,6 +358,22 @@ BackendChoice parse_backend(const std::string& name) {
   throw Error(ErrorKind::usage, "backend \"" + name + "\" is not one of auto, cpu, cuda");
 }
 
+namespace {
+// Lends an image to a stage's input for the stage's duration and takes it back, also when the
+// stage throws: the inputs own their images, and a copy of a 24 MP photo costs 288 MB.
+class Lend {
+ public:
+  Lend(Image& owner, Image& borrower) : owner_(owner), borrower_(borrower) { borrower_ = std::move(owner_); }
+  ~Lend() { owner_ = std::move(borrower_); }
+  Lend(const Lend&) = delete;
+  Lend& operator=(const Lend&) = delete;
+
+ private:
+  Image& owner_;
+  Image& borrower_;
+};
+}  // namespace
+
 BackendFactory cpu_only_backends() {
   return [](BackendChoice choice, std::string& note) -> std::unique_ptr<SynthesisBackend> {
     if (choice == BackendChoice::cuda)
@@ -729,10 +745,14 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       }
       SynthesisBackend& backend = backend_instance();
       results_.note = backend_note_;
-      SynthesisInput in{
-          photo_f32_,          *results_.tmask,        convert(*results_.initial, SampleType::f32),
-          *results_.tmask_out, *results_.backward_map, *results_.keep,
-          *results_.keep_out};
+      SynthesisInput in{Image(),
+                        *results_.tmask,
+                        convert(*results_.initial, SampleType::f32),
+                        *results_.tmask_out,
+                        *results_.backward_map,
+                        *results_.keep,
+                        *results_.keep_out};
+      const Lend lend(photo_f32_, in.exemplar);
       std::vector<std::shared_ptr<const Image>> last_of_level;
       PreviewSink sink = [&](const Preview& p) {
         if (static_cast<int>(last_of_level.size()) <= p.level) last_of_level.resize(p.level + 1);
@@ -761,9 +781,18 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       if (results_.synthesis->whole_image) {
         results_.result = share(to_photo_layout(*results_.before_merge, *results_.initial));
       } else {
-        MergeInput in{photo_f32_,         *results_.before_merge, *results_.tmask_out, *results_.backward_map,
-                      *results_.keep_out, *results_.keep};
-        MergeResult r = merge(in, options_.merge, backend_instance(), job, {});
+        // The merge takes the photo over (a copy of a 24 MP photo costs 288 MB) and the pipeline
+        // converts it again afterwards, also when the merge fails.
+        MergeInput in{std::move(photo_f32_),  *results_.before_merge, *results_.tmask_out,
+                      *results_.backward_map, *results_.keep_out,     *results_.keep};
+        MergeResult r;
+        try {
+          r = merge(std::move(in), options_.merge, backend_instance(), job, {});
+        } catch (...) {
+          photo_f32_ = convert(photo_.pixels, SampleType::f32);
+          throw;
+        }
+        photo_f32_ = convert(photo_.pixels, SampleType::f32);
         results_.result = share(to_photo_layout(r.output, *results_.initial));
         results_.merge_levels = std::move(r.synthesis.levels);
       }

@@ -306,3 +306,40 @@ TEST(Pipeline, ASynthesisLessCoherentThanItsStartGivesWayToIt) {
     }
   }
 }
+
+// The synthesis and the merge borrow the pipeline's photo instead of copying it: after a merge
+// stopped halfway and after finished ones, a rerun gives what a fresh pipeline gives.
+TEST(Pipeline, ThePhotoSurvivesTheStagesThatBorrowIt) {
+  // cameraman at 160 px keeps its subject out of the T-region: the merge has a band.
+  const retarget::Photo photo = retarget::test::sample_at_width("cameraman.png", 160);
+  Pipeline fresh(photo);
+  fresh.set_target(110, 160);
+  fresh.run({});
+  ASSERT_TRUE(fresh.results().result);
+
+  ASSERT_FALSE(fresh.results().merge_levels.empty());
+
+  Pipeline p(photo);
+  p.set_target(110, 160);
+  std::stop_source stop;
+  retarget::JobControl job{stop.get_token(), [&](const retarget::Progress& pr) {
+                             if (pr.stage == "merge") stop.request_stop();
+                           }};
+  try {
+    p.run(job);
+    FAIL() << "the merge was not stopped";
+  } catch (const retarget::Error& e) {
+    EXPECT_EQ(e.kind(), retarget::ErrorKind::cancelled) << e.what();
+  }
+  p.run({});
+  ASSERT_TRUE(p.results().result);
+  const retarget::Image& a = *fresh.results().result;
+  const retarget::Image& b = *p.results().result;
+  ASSERT_EQ(a.size_bytes(), b.size_bytes());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size_bytes()), 0);
+  p.set_seed(2);  // synthesis and merge again, on the photo given back
+  p.run({});
+  p.set_seed(1);
+  p.run({});
+  EXPECT_EQ(std::memcmp(a.data(), p.results().result->data(), a.size_bytes()), 0);
+}

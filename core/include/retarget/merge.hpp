@@ -58,7 +58,8 @@ Image boundary_band(const Image& mask, int radius);
 // Reports Progress{"merge", ...} after every EM iteration and Previews as synthesize() does.
 // Throws what synthesize() throws, and Error(usage) when the sizes disagree or the radius is out
 // of range 0..64. A mask without both T and NT pixels gives an empty band and returns the result.
-MergeResult merge(const MergeInput& input, const MergeOptions& options, SynthesisBackend& backend,
+// The input is taken by value: a caller that moves it in spares copies of the photo-sized images.
+MergeResult merge(MergeInput input, const MergeOptions& options, SynthesisBackend& backend,
                   const JobControl& job = {}, const PreviewSink& preview = {});
 
 }  // namespace retarget
