@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The whole pipeline (`retarget IN -o OUT --width 50%`, method synthesis, the CPU backend) on a
-# ~500 px and a ~2048 px photo: per-stage seconds from --report, wall time and peak resident memory
-# (the report's peak_rss_mib), and the machine it ran on. Targets: under 20 s at 500 px -> 250 px
-# and under 3 minutes at 2048 px on a 2-core CPU machine.
+# ~500 px, a ~2048 px and a 24 MP (6000x4000) photo: per-stage seconds from --report, wall time and
+# peak resident memory (the report's peak_rss_mib), and the machine it ran on. Targets on a 2-core
+# CPU machine: under 20 s at 500 px -> 250 px, under 3 minutes at 2048 px, under 30 s and 2 GB at
+# 24 MP.
 # Usage: pipeline_benchmark.sh [BUILD_DIR]
 # The 2048-px photo is made from the full-resolution original when it has been extracted
 # (../shared/data/get-originals.sh; RETARGET_PHOTOS names its folder), else upscaled from 500 px.
@@ -30,6 +31,15 @@ fi
 [ "$src" = "$originals/$name.jpg" ] || echo "note: no full-resolution original found: the 2048-px photo is upscaled from $src"
 convert "$src" -filter Lanczos -resize 2048x2048 "$work/$(basename "${src%.*}")_2048.png"
 images+=("$work/$(basename "${src%.*}")_2048.png")
+# 24 MP: a 3:2 original (sunset_hill, 4272x2848) brought to 6000x4000, as a camera of that size
+# would give it. Skipped without the originals.
+big=$originals/sunset_hill_lomiri.jpg
+if [ -f "$big" ]; then
+  convert "$big" -filter Lanczos -resize 6000x4000! -quality 92 "$work/sunset_hill_24mp.jpg"
+  images+=("$work/sunset_hill_24mp.jpg")
+else
+  echo "note: no $big (../shared/data/get-originals.sh): the 24 MP case is skipped"
+fi
 
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')," \
   "$(awk '/MemTotal/ {printf "%.0f GiB", $2 / 1048576}' /proc/meminfo); $("$cli" --version | head -1)"

@@ -546,3 +546,30 @@ TEST_F(CliTest, AppliesTheStrokesOfAnEditorSession) {
   EXPECT_EQ(bad.exit_code, 3);
   EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
 }
+
+// 16-bit PNG and TIFF photos keep their 16 bits through the synthesis to the saved result: the
+// finest steps of a 16-bit gradient survive (an 8-bit path would leave only multiples of 257).
+TEST_F(CliTest, SixteenBitPhotosKeepSixteenBits) {
+  const retarget::Photo sample = retarget::load_photo(kSamples / "coffee.jpg");
+  retarget::Photo deep;
+  deep.pixels = retarget::Image(sample.pixels.width(), sample.pixels.height(), 3, retarget::SampleType::u16);
+  for (int y = 0; y < deep.pixels.height(); ++y)
+    for (int x = 0; x < 3 * deep.pixels.width(); ++x)
+      deep.pixels.row<std::uint16_t>(y)[x] =
+          static_cast<std::uint16_t>(257 * sample.pixels.row<std::uint8_t>(y)[x] + (x * 7 + y * 13) % 251);
+  for (const char* name : {"deep.png", "deep.tif"}) {
+    SCOPED_TRACE(name);
+    retarget::save_photo(path(name), deep);
+    const fs::path out = path(std::string("out_") + name);
+    const auto r = run({path(name).string(), "-o", out.string(), "--width", "50%", "-q"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const retarget::Photo result = retarget::load_photo(out);
+    ASSERT_EQ(result.pixels.type(), retarget::SampleType::u16);
+    EXPECT_EQ(result.pixels.width(), 250);
+    std::size_t fine = 0, total = 0;
+    for (int y = 0; y < result.pixels.height(); ++y)
+      for (int x = 0; x < 3 * result.pixels.width(); ++x, ++total)
+        fine += result.pixels.row<std::uint16_t>(y)[x] % 257 != 0;
+    EXPECT_GT(fine, total / 2) << "the result lost its low bits";
+  }
+}
