@@ -763,6 +763,9 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       results_.backend = backend.name();  // after the run: a fallback may have renamed it
       results_.backend_report = backend.report();
       results_.before_merge = share(std::move(r.output));
+      // The finest level's last preview is the output itself: share it rather than keep a copy
+      // (144 MB at 24 MP).
+      if (!last_of_level.empty() && last_of_level.back()) last_of_level.back() = results_.before_merge;
       results_.levels = std::move(last_of_level);
       r.output = Image();
       results_.synthesis = std::make_shared<const SynthesisResult>(std::move(r));

@@ -318,6 +318,9 @@ TEST(Pipeline, ThePhotoSurvivesTheStagesThatBorrowIt) {
   ASSERT_TRUE(fresh.results().result);
 
   ASSERT_FALSE(fresh.results().merge_levels.empty());
+  // The finest synthesis level's view is the synthesized image itself, not a copy of it.
+  ASSERT_FALSE(fresh.results().levels.empty());
+  EXPECT_EQ(fresh.results().levels.back(), fresh.results().before_merge);
 
   Pipeline p(photo);
   p.set_target(110, 160);
