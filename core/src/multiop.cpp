@@ -46,6 +46,7 @@
 #include "cv_bridge.hpp"
 #include "dominant_colours.hpp"
 #include "retarget/error.hpp"
+#include "seam_kernels.hpp"
 
 namespace retarget {
 namespace {
@@ -525,6 +526,17 @@ struct Full {
 };
 
 // Appends the ops of one axis (given as the width of the oriented `cur`) and updates `cur`.
+// What the full-resolution build reads of the image: the intensities the seam finder would take
+// from it (seam_kernels.hpp), in one channel, upsampled bilinearly when the image is reduced.
+Image guide_intensity(const Image& image, int w, int h) {
+  Image lum(image.width(), image.height(), 1, SampleType::f32);
+  for (int y = 0; y < image.height(); ++y) detail::intensity_row(image, y, lum.row<float>(y));
+  if (image.width() == w && image.height() == h) return lum;
+  cv::Mat up;
+  cv::resize(detail::as_mat(lum), up, cv::Size(w, h), 0, 0, cv::INTER_LINEAR);
+  return detail::to_image(up);
+}
+
 void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOptions& opt,
                 std::vector<Op>& ops, const JobControl& job, double from, double to) {
   const int w = cur.sig.width(), change = target - w;
@@ -662,12 +674,17 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
                      const Image& droppable, const Image& texture, int target_width, int target_height,
                      Method method, const MultiOpOptions& options, const JobControl& job) {
   if (image.empty()) throw Error(ErrorKind::usage, "plan_retarget: the image is empty");
-  const int w = image.width(), h = image.height();
-  if (significance_in.width() != w || significance_in.height() != h || significance_in.channels() != 1 ||
-      significance_in.type() != SampleType::f32)
-    throw Error(ErrorKind::usage,
-                "plan_retarget: the significance must be 1-channel f32 of the image's size " +
-                    std::to_string(w) + "x" + std::to_string(h));
+  if (significance_in.empty() || significance_in.channels() != 1 || significance_in.type() != SampleType::f32)
+    throw Error(ErrorKind::usage, "plan_retarget: the significance must be a 1-channel f32 map");
+  const int w = significance_in.width(), h = significance_in.height();
+  // The image may be a reduced copy (the smoothing's): no larger, and of the same shape.
+  if (image.width() > w || image.height() > h ||
+      std::abs(static_cast<long long>(image.width()) * h - static_cast<long long>(image.height()) * w) >
+          std::max(w, h))
+    throw Error(ErrorKind::usage, "plan_retarget: the image is " + std::to_string(image.width()) + "x" +
+                                      std::to_string(image.height()) + ", neither the significance's size " +
+                                      std::to_string(w) + "x" + std::to_string(h) +
+                                      " nor a reduced copy of it");
   for (const Image* m : {&keep, &whole, &droppable, &texture})
     if (!m->empty() &&
         (m->width() != w || m->height() != h || m->channels() != 1 || m->type() != SampleType::u8))
@@ -802,7 +819,7 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
   job.report({"plan", 0, 0, plan.cost, 0.7});
 
   // The full-resolution plan. The search used the working copy only to pick the fractions.
-  Full cur{image, significance, rigid, uncut, must};
+  Full cur{guide_intensity(image, w, h), significance, rigid, uncut, must};
   if (target_width != w)
     build_axis(cur, Axis::width, target_width, choice.width, options, plan.ops, job, 0.7, 0.85);
   int out_w = cur.sig.width(), out_h = cur.sig.height();

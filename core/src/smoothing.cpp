@@ -543,6 +543,14 @@ Image smooth(const Image& photo, const SmoothingOptions& o, const JobControl& jo
   const double scale = static_cast<double>(o.max_side) / long_side;
   const int rw = std::max(1, static_cast<int>(std::lround(w * scale)));
   const int rh = std::max(1, static_cast<int>(std::lround(h * scale)));
+  if (o.reduced_output) {
+    cv::Mat reduced;
+    cv::resize(detail::as_mat(photo), reduced, cv::Size(rw, rh), 0, 0, cv::INTER_AREA);
+    SmoothingOptions at_size = o;
+    at_size.max_side = 0;
+    at_size.sigma = std::max(kMinSigma, static_cast<float>(o.sigma * scale));
+    return smooth<C>(detail::to_image(reduced), at_size, job);
+  }
   const std::size_t n = static_cast<std::size_t>(w) * h;
   std::vector<float> full(n * C);
   read_planes<C>(photo, full.data());

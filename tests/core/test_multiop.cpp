@@ -118,6 +118,28 @@ TEST(MultiOp, EveryMethodReachesTheExactSize) {
     }
 }
 
+// A reduced copy of the image (the structure smoothing's of a large photo) guides the plan as
+// well as the image itself: the plan is of the significance's size and nearly as cheap; an image of
+// another shape is refused.
+TEST(MultiOp, AReducedGuidePlansAtTheSignificancesSize) {
+  const int w = 240, h = 120;
+  const Image img = texture(w, h, 6);
+  Image sig = filled(w, h, 0.3f);
+  for (int y = 0; y < h; ++y)
+    for (int x = 150; x < 190; ++x) sig.row<float>(y)[x] = 0.9f;
+  const Image reduced = retarget::resize_image(img, w / 2, h / 2, retarget::Resample::linear);
+  const OpPlan full = retarget::plan_retarget(img, sig, 150, h, Method::seam);
+  const OpPlan guided = retarget::plan_retarget(reduced, sig, 150, h, Method::seam);
+  EXPECT_EQ(guided.source_width, w);
+  EXPECT_EQ(guided.target_width, 150);
+  EXPECT_EQ(retarget::apply_plan(guided, img).width(), 150);
+  EXPECT_LE(guided.cost, 1.25 * full.cost) << full.cost;
+  EXPECT_THROW(retarget::plan_retarget(retarget::resize_image(img, w / 2, h, retarget::Resample::linear), sig,
+                                       150, h, Method::seam),
+               Error);
+  EXPECT_THROW(retarget::plan_retarget(texture(w + 1, h, 6), sig, 150, h, Method::seam), Error);
+}
+
 TEST(MultiOp, RejectsImpossibleTargets) {
   const Image img = texture(50, 20, 2);
   const Image sig = filled(50, 20, 0.5f);

@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <random>
 #include <stop_token>
 #include <vector>
 
@@ -155,6 +157,29 @@ TEST(SeamRefinement, DiscardedStripeVanishesFirst) {
   const auto seams = retarget::find_seams(img, sig, stripe, coarse(50));
   expect_connected(seams, w, h);
   EXPECT_EQ(removed_sum(seams, in_stripe), static_cast<double>(stripe) * h);
+}
+
+// Random sizes, counts and significance with blocks of protected, rigid and discarded pixels: every
+// seam stays connected and inside the image, whatever the corridors run into.
+TEST(SeamRefinement, ReservedBlocksNeverBreakASeam) {
+  std::mt19937 rng(77);
+  for (int trial = 0; trial < 40; ++trial) {
+    const int w = 40 + static_cast<int>(rng() % 200), h = 30 + static_cast<int>(rng() % 150);
+    SCOPED_TRACE(::testing::Message() << "trial " << trial << ": " << w << "x" << h);
+    Image sig = noise_f32(w, h, 1000 + trial, 0.01f, 0.99f);
+    for (int b = 0; b < 6; ++b) {
+      const int bw = 1 + static_cast<int>(rng() % (w / 2)), bh = 1 + static_cast<int>(rng() % h);
+      const int x0 = static_cast<int>(rng() % (w - bw + 1)), y0 = static_cast<int>(rng() % (h - bh + 1));
+      const float v = std::array<float, 3>{0.0f, 1.0f, retarget::kRigidSignificance}[rng() % 3];
+      for (int y = y0; y < y0 + bh; ++y)
+        for (int x = x0; x < x0 + bw; ++x) sig.row<float>(y)[x] = v;
+    }
+    const int count = 1 + static_cast<int>(rng() % w);
+    const int side = 8 + static_cast<int>(rng() % (std::max(w, h) - 8));
+    const auto seams = retarget::find_seams(noise_f32(w, h, trial), sig, count, coarse(side));
+    ASSERT_EQ(static_cast<int>(seams.size()), count);
+    expect_connected(seams, w, h);
+  }
 }
 
 TEST(SeamRefinement, HonoursCancellationBetweenSeams) {

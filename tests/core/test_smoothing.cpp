@@ -466,6 +466,27 @@ TEST(Smoothing, MaxSideApproximatesFullSize) {
   EXPECT_EQ(std::memcmp(same.data(), full.data(), full.size_bytes()), 0);
 }
 
+// reduced_output returns the reduced copy's smoothing itself: upsampled bilinearly it is what the
+// upsampling path gives.
+TEST(Smoothing, ReducedOutputIsTheReducedSmoothing) {
+  const Image in = textured_step(320, 240, 3);
+  SmoothingOptions upsampled;
+  upsampled.max_side = 160;
+  SmoothingOptions reduced = upsampled;
+  reduced.reduced_output = true;
+  const Image small = smooth_structure(in, reduced), big = smooth_structure(in, upsampled);
+  ASSERT_EQ(small.width(), 160);
+  ASSERT_EQ(small.height(), 120);
+  ASSERT_EQ(small.channels(), 3);
+  expect_unit_range(small);
+  cv::Mat up;
+  cv::resize(retarget::detail::as_mat(small), up, cv::Size(320, 240), 0, 0, cv::INTER_LINEAR);
+  EXPECT_LT(mean_abs_difference(retarget::detail::to_image(up), big), 1e-4);
+  SmoothingOptions small_photo = reduced;  // a photo within max_side is smoothed at its size
+  small_photo.max_side = 400;
+  EXPECT_EQ(smooth_structure(in, small_photo).width(), 320);
+}
+
 // Measured ratios of the mean gradient magnitude, out/in: grass 0.24, dandelions 0.40 (whose
 // background is already out of focus, so there is less texture to remove).
 TEST(Smoothing, RealSamplesLoseMostOfTheirGradient) {

@@ -52,7 +52,9 @@ struct MultiOpOptions {
   int dominant_colours = 8;  // size of the dominant colour descriptor's palette
 };
 
-// Plans a resize of `image` (with its 1-channel f32 `significance` of the same size) to
+// Plans a resize of `image` (with its 1-channel f32 `significance` of the same size; the image may
+// also be a reduced copy, as the structure smoothing of a large photo gives, upsampled where the
+// full-size plan needs its intensities) to
 // target_width x target_height with one method. Both axes may change; each may shrink or enlarge
 // (enlarging seams insert at most 2x per step, larger factors take several steps).
 // Every method stores the cost above of its plan in plan.cost; for Method::multiop it is never

@@ -62,7 +62,7 @@ struct PipelineOptions {
   bool keep_objects = true;  // false: no object detection (only protected pixels are kept whole)
   // The smoothed photo only guides the plan, whose search runs on a 256-px copy anyway: above
   // 1024 px a reduced copy is smoothed (1.2 s -> 0.3 s at 2048 px on 2 cores).
-  SmoothingOptions smoothing{.max_side = 1024};
+  SmoothingOptions smoothing{.max_side = 1024, .reduced_output = true};
   MultiOpOptions multiop;
   SynthesisOptions synthesis;
   MergeOptions merge;
@@ -96,7 +96,9 @@ struct PipelineResults {
   // analysis resolution (long side <= options.texture.analysis_max_side)
   ImagePtr reliability, tmask_raw, superpixel_labels, texture_saliency, global_saliency;
   // photo resolution
-  ImagePtr tmask, significance, smoothed;
+  ImagePtr tmask, significance;
+  // The structure image: the photo's size up to options.smoothing.max_side, a reduced copy above
+  ImagePtr smoothed;
   // Salient objects found (0/255): never T; the plan keeps them whole when they fit the target.
   ImagePtr objects;
   // Never synthesized (0/255): the protected pixels (significance exactly 1) and the objects.

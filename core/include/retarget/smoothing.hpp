@@ -31,6 +31,9 @@ struct SmoothingOptions {
   // (long side = max_side, σ scaled with it) and upsample the result bilinearly to the input size.
   // Good enough to drive F-MultiOp planning; not a substitute for full-size output.
   int max_side = 0;
+  // With max_side: return the reduced copy's smoothing itself, not upsampled (the caller upsamples
+  // what it needs: a 24 MP photo's upsampled RGB f32 is 288 MB).
+  bool reduced_output = false;
 };
 
 // Smooths a photo (1-4 channels, u8, u16 or f32; f32 is clamped to [0,1]). Returns an f32 image of
