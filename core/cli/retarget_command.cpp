@@ -202,6 +202,11 @@ void run_retarget(const RetargetOptions& opt, const BackendFactory& backends, co
   PipelineEdits edits = load_edits(opt.in, lo, src_w, src_h);
 
   Pipeline pipeline(std::move(photo), backends);
+  if (opt.in.dump_dir.empty()) {  // the level images are only written by --dump-dir
+    PipelineOptions options;
+    options.keep_levels = false;
+    pipeline.set_options(options);
+  }
   pipeline.set_edits(std::move(edits));
   pipeline.set_method(method);
   pipeline.set_backend(backend);

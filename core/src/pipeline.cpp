@@ -759,7 +759,8 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
         last_of_level[p.level] = p.image;
         if (preview) preview(p);
       };
-      SynthesisResult r = synthesize(in, options_.synthesis, backend, job, sink);
+      SynthesisResult r = synthesize(in, options_.synthesis, backend, job,
+                                     options_.keep_levels || preview ? sink : PreviewSink());
       results_.backend = backend.name();  // after the run: a fallback may have renamed it
       results_.backend_report = backend.report();
       results_.before_merge = share(std::move(r.output));

@@ -84,6 +84,10 @@ class Buffer {
   }
   T* data() { return data_.get(); }
   const T* data() const { return data_.get(); }
+  void release() {
+    data_.reset();
+    size_ = 0;
+  }
 
  private:
   std::unique_ptr<T[]> data_;
@@ -326,6 +330,10 @@ void CpuBackend::begin_level(const ExemplarLevel& ex, const JobControl& job) {
     for (int p = 0; p < patch_ * patch_; ++p)
       for (int k = 0; k < 3; ++k) b[4 * p + k] = static_cast<float>(e[3 * p + k]);
   }
+  // Fresh (untouched) memory every level: only the tiles a search reaches become resident, not
+  // every tile an earlier level or run reached (the merge's band after a synthesis of the T-region).
+  proj_.release();
+  residual_.release();
   proj_.reserve(static_cast<std::size_t>(dims_) * npix);
   residual_.reserve(npix);
   tiles_x_ = (ew_ + kTile - 1) / kTile;

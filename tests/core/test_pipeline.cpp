@@ -346,3 +346,22 @@ TEST(Pipeline, ThePhotoSurvivesTheStagesThatBorrowIt) {
   p.run({});
   EXPECT_EQ(std::memcmp(a.data(), p.results().result->data(), a.size_bytes()), 0);
 }
+
+// keep_levels off: no level images are kept (no copies made for them), the result is the same.
+TEST(Pipeline, WithoutLevelImagesTheResultIsTheSame) {
+  Pipeline kept(small_sample()), dropped(small_sample());
+  retarget::PipelineOptions o;
+  o.keep_levels = false;
+  dropped.set_options(o);
+  for (Pipeline* p : {&kept, &dropped}) {
+    p->set_target(110, 90);
+    p->run({});
+  }
+  EXPECT_FALSE(kept.results().levels.empty());
+  EXPECT_TRUE(dropped.results().levels.empty());
+  const retarget::Image &a = *kept.results().result, &b = *dropped.results().result;
+  ASSERT_EQ(a.size_bytes(), b.size_bytes());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size_bytes()), 0);
+  ASSERT_TRUE(dropped.results().synthesis);
+  EXPECT_FALSE(dropped.results().synthesis->levels.empty());  // the level reports stay
+}

@@ -63,6 +63,10 @@ struct PipelineOptions {
   // The smoothed photo only guides the plan, whose search runs on a 256-px copy anyway: above
   // 1024 px a reduced copy is smoothed (1.2 s -> 0.3 s at 2048 px on 2 cores).
   SmoothingOptions smoothing{.max_side = 1024, .reduced_output = true};
+  // Keep the last image of every synthesis level (PipelineResults::levels: the editor's level
+  // views, `retarget --dump-dir`). Off, the synthesis makes no copy of its output per iteration
+  // for them (144 MB at 24 MP) unless run() is given a preview sink.
+  bool keep_levels = true;
   MultiOpOptions multiop;
   SynthesisOptions synthesis;
   MergeOptions merge;
