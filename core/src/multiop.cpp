@@ -38,6 +38,7 @@
 #include <cstdint>
 #include <cstring>
 #include <map>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
 #include <string>
@@ -530,7 +531,9 @@ struct Full {
 // from it (seam_kernels.hpp), in one channel, upsampled bilinearly when the image is reduced.
 Image guide_intensity(const Image& image, int w, int h) {
   Image lum(image.width(), image.height(), 1, SampleType::f32);
-  for (int y = 0; y < image.height(); ++y) detail::intensity_row(image, y, lum.row<float>(y));
+  cv::parallel_for_(cv::Range(0, image.height()), [&](const cv::Range& rows) {
+    for (int y = rows.start; y < rows.end; ++y) detail::intensity_row(image, y, lum.row<float>(y));
+  });
   if (image.width() == w && image.height() == h) return lum;
   cv::Mat up;
   cv::resize(detail::as_mat(lum), up, cv::Size(w, h), 0, 0, cv::INTER_LINEAR);
@@ -741,11 +744,13 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
   }
   // At most 1 (above it is the seam finder's rigid tier), and 1 where nothing may cut.
   Image significance = significance_in;
-  for (int y = 0; y < h; ++y) {
-    float* s = significance.row<float>(y);
-    const std::uint8_t* k = uncut.empty() ? nullptr : uncut.row<std::uint8_t>(y);
-    for (int x = 0; x < w; ++x) s[x] = k && k[x] ? 1.0f : std::min(s[x], 1.0f);
-  }
+  cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& rows) {
+    for (int y = rows.start; y < rows.end; ++y) {
+      float* s = significance.row<float>(y);
+      const std::uint8_t* k = uncut.empty() ? nullptr : uncut.row<std::uint8_t>(y);
+      for (int x = 0; x < w; ++x) s[x] = k && k[x] ? 1.0f : std::min(s[x], 1.0f);
+    }
+  });
   // Enlarging: structure outside the T-region counts more, so that inserted seams pass through
   // texture, which the synthesis re-creates, rather than duplicate a wheel or a face.
   const bool enlarging = target_width > w || target_height > h;

@@ -107,22 +107,24 @@ class AliveColumns {
 Image pooled_significance(const Image& sig, int wl, int hl) {
   const int w = sig.width(), h = sig.height();
   Image out(wl, hl, 1, SampleType::f32);
-  for (int yl = 0; yl < hl; ++yl) {
-    const int y0 = static_cast<int>(static_cast<std::int64_t>(yl) * h / hl),
-              y1 = static_cast<int>(static_cast<std::int64_t>(yl + 1) * h / hl);
-    float* o = out.row<float>(yl);
-    for (int xl = 0; xl < wl; ++xl) {
-      const int x0 = static_cast<int>(static_cast<std::int64_t>(xl) * w / wl),
-                x1 = static_cast<int>(static_cast<std::int64_t>(xl + 1) * w / wl);
-      double sum = 0.0;
-      float top = -std::numeric_limits<float>::infinity();
-      for (int y = y0; y < y1; ++y) {
-        const float* s = sig.row<float>(y);
-        for (int x = x0; x < x1; ++x) sum += s[x], top = std::max(top, s[x]);
+  cv::parallel_for_(cv::Range(0, hl), [&](const cv::Range& coarse_rows) {
+    for (int yl = coarse_rows.start; yl < coarse_rows.end; ++yl) {
+      const int y0 = static_cast<int>(static_cast<std::int64_t>(yl) * h / hl),
+                y1 = static_cast<int>(static_cast<std::int64_t>(yl + 1) * h / hl);
+      float* o = out.row<float>(yl);
+      for (int xl = 0; xl < wl; ++xl) {
+        const int x0 = static_cast<int>(static_cast<std::int64_t>(xl) * w / wl),
+                  x1 = static_cast<int>(static_cast<std::int64_t>(xl + 1) * w / wl);
+        double sum = 0.0;
+        float top = -std::numeric_limits<float>::infinity();
+        for (int y = y0; y < y1; ++y) {
+          const float* s = sig.row<float>(y);
+          for (int x = x0; x < x1; ++x) sum += s[x], top = std::max(top, s[x]);
+        }
+        o[xl] = top >= 1.0f ? top : static_cast<float>(sum / (static_cast<double>(y1 - y0) * (x1 - x0)));
       }
-      o[xl] = top >= 1.0f ? top : static_cast<float>(sum / (static_cast<double>(y1 - y0) * (x1 - x0)));
     }
-  }
+  });
   return out;
 }
 
