@@ -224,6 +224,7 @@ void App::shutdown() {
   engine_.reset();
   loading_.reset();
   overlay_task_.reset();
+  export_stop_.request_stop();  // a full-resolution export stops within ~100 ms
   exporting_.reset();
   retiring_.clear();
   gl_.reset();
@@ -324,7 +325,7 @@ void App::frame() {
   const auto start = last_frame_start_ = std::chrono::steady_clock::now();
   const double cpu_start = thread_cpu_ms();
   poll_tasks();
-  if (engine_) engine_->poll();
+  if (engine_ && engine_->poll()) report_result();
   rebuild_overlay_if_needed();
 
   ImGui_ImplOpenGL3_NewFrame();
@@ -373,7 +374,8 @@ void App::frame() {
 
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  const bool busy = engine_ && engine_->busy();
+  // A full-resolution export counts as engine work: its frames are the ones that must stay smooth.
+  const bool busy = (engine_ && engine_->busy()) || (exporting_ && export_progress_);
   // Start-up frames (font atlas, the drivers' first shader compilation, the photo's first upload)
   // are one-offs: reported once, kept out of the steady-state figures.
   if (warmup_frames_ > 0) {
@@ -620,6 +622,7 @@ void App::execute(Action a) {
     case Action::run: run_full(); break;
     case Action::cancel:
       if (engine_ && engine_->busy()) engine_->cancel();
+      if (exporting_ && export_progress_) export_stop_.request_stop();
       break;
     case Action::fit: editor_.fit_pending = true; break;
     case Action::zoom_actual:
@@ -774,7 +777,11 @@ void App::poll_tasks() {
       err = e.what();
     }
     exporting_.reset();
-    if (err.empty()) {
+    if (export_progress_ && err == "cancelled") {
+      notice_ = "Export cancelled";
+      std::printf("retarget-studio: export cancelled\n");
+      std::fflush(stdout);
+    } else if (err.empty()) {
       notice_ = "Exported " + exporting_path_.string();
       std::printf("retarget-studio: exported %s\n", exporting_path_.string().c_str());
       std::fflush(stdout);
@@ -884,6 +891,27 @@ void App::start_export(const std::filesystem::path& path, int quality, bool over
   last_export_path_ = path;
   export_quality_ = quality;
   exporting_path_ = path;
+  if (engine_->scale() < 1.0) {
+    // The views show the proxy's result: the export renders the photo itself, on its own thread.
+    export_stop_ = std::stop_source();
+    export_progress_ = std::make_shared<ExportProgress>();
+    FullExport job{doc_->photo, doc_->job_key(), doc_->history.applied_copy(), backends_.factory, path,
+                   quality,     overwrite};
+    exporting_.emplace([job = std::move(job), stop = export_stop_.get_token(),
+                        progress = export_progress_]() -> std::string {
+#ifdef __linux__
+      setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 5);  // the UI thread wins the cores
+#endif
+      std::string err = export_full_resolution(job, stop, *progress);
+      wake_ui();
+      return err;
+    });
+    std::printf("retarget-studio: exporting %s at full resolution (%dx%d)\n", path.string().c_str(),
+                doc_->target.width_px(), doc_->target.height_px());
+    std::fflush(stdout);
+    return;
+  }
+  export_progress_.reset();
   // The task owns shared, immutable inputs: the loaded photo (ICC, EXIF) and the result image.
   exporting_.emplace([photo = doc_->photo, result = engine_->state().results.result, path, quality,
                       overwrite]() -> std::string {
@@ -899,6 +927,18 @@ void App::start_export(const std::filesystem::path& path, int quality, bool over
     wake_ui();
     return err;
   });
+}
+
+void App::report_result() {
+  const EngineState& s = engine_->state();
+  if (s.status != EngineStatus::finished || !s.results.result || !result_current() ||
+      reported_generation_ == s.generation)
+    return;
+  reported_generation_ = s.generation;
+  // A line per new result (the end-to-end tests see when the view updated).
+  std::printf("retarget-studio: %s %dx%d ready in %.1f s\n", engine_->scale() < 1.0 ? "preview" : "result",
+              s.results.result->width(), s.results.result->height(), s.elapsed_ms / 1000.0);
+  std::fflush(stdout);
 }
 
 void App::remember_recent(const std::filesystem::path& path) {
@@ -961,7 +1001,12 @@ std::string App::title_state() const {
 }
 
 std::string App::status_text() const {
-  if (exporting_) return "Exporting " + exporting_path_.filename().string() + "...";
+  if (exporting_) {
+    if (!export_progress_) return "Exporting " + exporting_path_.filename().string() + "...";
+    const std::string p = export_progress_->text();
+    return "Exporting " + exporting_path_.filename().string() + " at full resolution" +
+           (p.empty() ? "" : ": " + p) + " (Esc cancels)";
+  }
   if (!notice_.empty() && std::chrono::steady_clock::now() - notice_at_ < std::chrono::seconds(6))
     return notice_;
   if (loading_) return "Opening " + loading_name_ + "...";
@@ -985,7 +1030,12 @@ std::string App::status_text() const {
     default: break;
   }
   if (result_current()) {
-    std::snprintf(buf, sizeof buf, "Result ready (%.1f s)", s.elapsed_ms / 1000.0);
+    if (engine_->scale() < 1.0 && s.results.result)
+      std::snprintf(buf, sizeof buf, "Preview ready at %dx%d (%.1f s); the export renders %dx%d",
+                    s.results.result->width(), s.results.result->height(), s.elapsed_ms / 1000.0,
+                    doc_->target.width_px(), doc_->target.height_px());
+    else
+      std::snprintf(buf, sizeof buf, "Result ready (%.1f s)", s.elapsed_ms / 1000.0);
     return buf;
   }
   if (analysis_current()) return "Analysis ready: paint corrections, set a size, press R";

@@ -25,6 +25,7 @@
 #include "engine_backends.hpp"
 #include "engine_session.hpp"
 #include "frame_stats.hpp"
+#include "full_export.hpp"
 #include "panels/canvas_panel.hpp"
 #include "panels/engine_panel.hpp"
 #include "panels/export_dialog.hpp"
@@ -90,6 +91,7 @@ class App {
   void offer_recovery();
   void drop_recovery();
   void start_export(const std::filesystem::path& path, int quality, bool overwrite);
+  void report_result();  // prints a line when a new result of the current job arrives
   void poll_tasks();
   void remember_recent(const std::filesystem::path& path);
 
@@ -106,6 +108,7 @@ class App {
   void rebuild_overlay_if_needed();
   Rect photo_rect() const;
   Rect target_rect(int w, int h) const;
+  Rect shown_rect(int w, int h) const;  // a target-sized image (of the proxy or not) at its export size
   Rect result_rect() const;
   Rect fit_rect() const;
   void draw_canvas(int fb_w, int fb_h);
@@ -142,6 +145,10 @@ class App {
   std::string loading_name_;
   std::optional<BackgroundTask<std::string>> exporting_;  // returns an error message, empty on success
   std::filesystem::path exporting_path_;
+  // An export of a document edited on a proxy renders the full resolution (full_export.hpp).
+  std::stop_source export_stop_;
+  std::shared_ptr<ExportProgress> export_progress_;  // null for an export of the displayed result
+  std::uint64_t reported_generation_ = 0;            // the last job whose result was announced
   std::vector<BackgroundTask<void>> retiring_;
 
   EditorState editor_;

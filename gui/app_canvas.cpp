@@ -37,11 +37,19 @@ Rect App::target_rect(int w, int h) const {
 Rect App::result_rect() const {
   if (engine_) {
     const auto& r = engine_->state().results;
-    if (r.result) return target_rect(r.result->width(), r.result->height());
-    if (r.initial) return target_rect(r.initial->width(), r.initial->height());
+    if (r.result) return shown_rect(r.result->width(), r.result->height());
+    if (r.initial) return shown_rect(r.initial->width(), r.initial->height());
   }
   if (doc_) return target_rect(doc_->target.width_px(), doc_->target.height_px());
   return {};
+}
+
+Rect App::shown_rect(int w, int h) const {
+  // A proxy's result is shown at the size the export will have, so that zoom and pixel positions
+  // mean the same in every view.
+  const double s = engine_ ? engine_->scale() : 1.0;
+  if (s >= 1.0) return target_rect(w, h);
+  return target_rect(static_cast<int>(std::lround(w / s)), static_cast<int>(std::lround(h / s)));
 }
 
 Rect App::fit_rect() const {
@@ -110,7 +118,7 @@ void App::draw_canvas(int fb_w, int fb_h) {
   f.transform = editor_.transform.scaled(scale.x);
   f.opacity = editor_.overlay_opacity;
   const Rect photo = photo_rect();
-  const auto rect_of = [&](const GlTexture& t) { return target_rect(t.width(), t.height()); };
+  const auto rect_of = [&](const GlTexture& t) { return shown_rect(t.width(), t.height()); };
   f.tmask = {&g.tmask, photo};
   f.heat = {&g.heat, photo};
   if (editor_.show_strokes && is_photo_view(editor_.view)) f.strokes = {&g.strokes, photo};

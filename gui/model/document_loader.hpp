@@ -10,6 +10,7 @@
 
 #include "document.hpp"
 #include "engine_session.hpp"
+#include "proxy.hpp"
 #include "retarget/pipeline_worker.hpp"
 #include "retarget/session.hpp"
 
@@ -19,6 +20,7 @@ struct LoadRequest {
   std::filesystem::path photo;
   std::optional<retarget::Session> session;           // apply after the photo loaded
   std::optional<std::filesystem::path> session_path;  // where it came from (Ctrl+S writes there)
+  int proxy_max_side = kProxyMaxSide;                 // the engine works on a proxy above this
 };
 
 struct LoadedDocument {

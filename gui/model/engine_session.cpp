@@ -3,6 +3,8 @@
 
 #include <utility>
 
+#include "proxy.hpp"
+
 namespace studio {
 
 using retarget::PipelineEvent;
@@ -19,7 +21,8 @@ const char* to_string(EngineStatus s) {
   return "";
 }
 
-EngineSession::EngineSession(std::unique_ptr<retarget::PipelineWorker> worker) : worker_(std::move(worker)) {}
+EngineSession::EngineSession(std::unique_ptr<retarget::PipelineWorker> worker, double scale)
+    : worker_(std::move(worker)), scale_(scale) {}
 
 EngineSession::~EngineSession() {
   if (worker_) worker_->cancel();
@@ -28,12 +31,12 @@ EngineSession::~EngineSession() {
 std::uint64_t EngineSession::submit(const JobKey& key, std::vector<retarget::Stroke> strokes, Stage last) {
   retarget::PipelineJob job;
   job.generation = ++state_.generation;
-  job.target_width = key.target_width;
-  job.target_height = key.target_height;
+  job.target_width = to_proxy(key.target_width, scale_);
+  job.target_height = to_proxy(key.target_height, scale_);
   job.method = key.method;
   job.backend = key.backend;
   job.seed = key.seed;
-  job.strokes = std::move(strokes);
+  job.strokes = to_proxy(std::move(strokes), scale_);
   job.last = last;
   state_.status = EngineStatus::running;
   state_.last = last;

@@ -57,7 +57,9 @@ struct EngineState {
 
 class EngineSession {
  public:
-  explicit EngineSession(std::unique_ptr<retarget::PipelineWorker> worker);
+  // `scale`: the worker's photo is a proxy of the document's at this scale (proxy.hpp); jobs are
+  // keyed in the document's pixels and their target and strokes scaled on submission.
+  explicit EngineSession(std::unique_ptr<retarget::PipelineWorker> worker, double scale = 1.0);
   ~EngineSession();  // cancels; the worker joins within ~100 ms (retire it off the UI thread)
   EngineSession(const EngineSession&) = delete;
   EngineSession& operator=(const EngineSession&) = delete;
@@ -69,6 +71,7 @@ class EngineSession {
   // Drains the worker's queue (call once per frame). Returns true when the state changed.
   bool poll();
   bool busy() const { return state_.status == EngineStatus::running; }
+  double scale() const { return scale_; }  // proxy pixels per photo pixel; 1 without a proxy
 
   const EngineState& state() const { return state_; }
   // The key and last stage of the latest submitted job (nullopt before the first).
@@ -84,6 +87,7 @@ class EngineSession {
   void take(retarget::PipelineEvent& e);
 
   std::unique_ptr<retarget::PipelineWorker> worker_;
+  double scale_ = 1.0;
   EngineState state_;
   std::optional<JobKey> submitted_key_, analysis_key_, result_key_;
   std::chrono::steady_clock::time_point started_{};

@@ -5,6 +5,8 @@
 
 #include <cstdio>
 
+#include "proxy.hpp"
+
 namespace studio {
 
 float StatusBar::height() {
@@ -24,6 +26,13 @@ void StatusBar::draw(const PanelContext& ctx, const EditorState& editor) {
       const Document& d = *ctx.doc;
       ImGui::Text("%s%s  %dx%d -> %dx%d", d.photo_path.filename().string().c_str(), d.modified() ? "*" : "",
                   d.photo_width(), d.photo_height(), d.target.width_px(), d.target.height_px());
+      // Which resolution the masks, the live view and the result show.
+      if (ctx.engine && ctx.engine->scale() < 1.0) {
+        ImGui::SameLine();
+        ImGui::TextDisabled("(views at %dx%d, the export at full size)",
+                            to_proxy(d.photo_width(), ctx.engine->scale()),
+                            to_proxy(d.photo_height(), ctx.engine->scale()));
+      }
       ImGui::SameLine();
       ImGui::TextDisabled("|");
       ImGui::SameLine();

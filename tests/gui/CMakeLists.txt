@@ -4,6 +4,7 @@
 #                       (skipped, exit 77, when xvfb-run, xdotool or ImageMagick is missing).
 #   gui_e2e_recovery:   paints, kills the editor with SIGKILL, restarts it and restores the stroke.
 #   gui_e2e_write_failures: exports and a session save that cannot be written.
+#   gui_e2e_proxy:      a 24 MP photo edited on its proxy and exported at full resolution.
 file(GLOB RETARGET_GUI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(retarget_gui_tests ${RETARGET_GUI_TEST_SOURCES})
 target_link_libraries(retarget_gui_tests PRIVATE retarget_gui_model retarget_core GTest::gtest_main)
@@ -27,3 +28,8 @@ add_test(NAME gui_e2e_write_failures
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e_write_failures.sh $<TARGET_FILE:retarget-studio>
                  ${PROJECT_SOURCE_DIR}/resources/samples/dandelions.jpg)
 set_tests_properties(gui_e2e_write_failures PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "gui;e2e")
+
+add_test(NAME gui_e2e_proxy
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e_proxy.sh $<TARGET_FILE:retarget-studio>
+                 ${PROJECT_SOURCE_DIR}/resources/samples/dandelions.jpg)
+set_tests_properties(gui_e2e_proxy PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 LABELS "gui;e2e")

@@ -1,0 +1,91 @@
+#!/usr/bin/env bash
+# The preview pipe, end to end on a 24 MP photo (a bundled sample brought to 6000x4000): the
+# editor analyses and synthesizes on its proxy, a stroke updates the preview, the export renders
+# the full resolution in the background while another stroke's preview arrives, and the exported
+# photo has the full target size (3000x4000 at 50% width). Prints the seconds from a stroke to its
+# preview and the frame times; it asserts no timing.
+#   e2e_proxy.sh STUDIO SAMPLE
+set -euo pipefail
+source "$(dirname "$0")/e2e_lib.sh"
+
+if [[ "${1:-}" != "--inner" ]]; then
+  e2e_under_xvfb "$0" "$1" "$2" convert identify
+  echo "e2e: ${SECONDS} s in total, Xvfb start-up included"
+  if [[ $status -ne 0 && -f "$work/studio.log" ]]; then echo "--- studio log"; cat "$work/studio.log"; fi
+  exit $status
+fi
+
+# ---- inside Xvfb ------------------------------------------------------------------------------
+studio=$2 work=$3
+export XDG_CONFIG_HOME="$work/config" XDG_STATE_HOME="$work/config/state"
+fail() { echo "FAIL: $*"; exit 1; }
+convert "$work/photo.jpg" -resize 6000x4000! -quality 90 "$work/big.jpg"
+t0=$(date +%s)
+elapsed() { echo $(( $(date +%s) - t0 )); }
+
+"$studio" "$work/big.jpg" --width 50% --window 1200x760 --stats >"$work/studio.log" 2>&1 &
+pid=$!
+trap 'kill $pid 2>/dev/null || true' EXIT
+e2e_find_window $pid
+
+wait_title() {
+  local want=$1 limit=$2
+  for _ in $(seq 1 $((limit * 5))); do
+    title=$(xdotool getwindowname "$wid" 2>/dev/null || true)
+    [[ "$title" == *"$want"* ]] && return 0
+    kill -0 $pid 2>/dev/null || fail "the program exited while waiting for \"$want\""
+    sleep 0.2
+  done
+  fail "title never showed \"$want\" (last: \"$title\")"
+}
+# Waits until the log holds at least $2 lines matching $1 ($3 seconds at most).
+wait_log_line() {
+  for _ in $(seq 1 $(($3 * 5))); do
+    (( $(grep -c "$1" "$work/studio.log" || true) >= $2 )) && return 0
+    kill -0 $pid 2>/dev/null || fail "the program exited while waiting for \"$1\""
+    sleep 0.2
+  done
+  fail "the log never said \"$1\" $2 times"
+}
+# Paints a stroke across the canvas at height $1, runs (R) and waits for preview number $2.
+stroke_and_preview() {
+  local y=$1 n=$2 start
+  e2e_paint "$wid" $((cx - 100)) $((cx + 100)) "$y"
+  sleep 0.3
+  start=$(date +%s.%N)
+  xdotool key r
+  wait_log_line "retarget-studio: preview [0-9]*x[0-9]* ready" "$n" 240
+  echo "e2e: preview $n $(awk -v s="$start" -v e="$(date +%s.%N)" 'BEGIN {printf "%.1f", e - s}') s after its stroke"
+}
+
+wait_title "analysis ready" 240
+echo "e2e: analysis of the proxy ready after $(elapsed) s"
+grep -q "opened $work/big.jpg (6000x4000" "$work/studio.log" || fail "the photo did not open at 6000x4000"
+eval "$(xdotool getwindowgeometry --shell "$wid")"
+cx=$((300 + (WIDTH - 630) / 2)) cy=$((HEIGHT / 2))
+stroke_and_preview "$cy" 1
+grep -q "preview 640x853 ready" "$work/studio.log" || fail "the preview is not the proxy's 640x853"
+
+# Export (Ctrl+E, Enter): the full resolution renders in the background...
+xdotool key ctrl+e
+for _ in $(seq 1 6); do
+  sleep 0.5
+  xdotool key Return
+  for _ in $(seq 1 25); do grep -q "at full resolution" "$work/studio.log" && break 2; sleep 0.2; done
+done
+grep -q "exporting $work/big-retargeted.jpg at full resolution (3000x4000)" "$work/studio.log" ||
+  fail "no full-resolution export started"
+echo "e2e: export started after $(elapsed) s"
+# ... while the editor stays usable: another stroke's preview comes before the export is done.
+stroke_and_preview $((cy + 40)) 2
+wait_log_line "retarget-studio: exported $work/big-retargeted.jpg" 1 600
+preview_line=$(grep -n "retarget-studio: preview" "$work/studio.log" | sed -n 2p | cut -d: -f1)
+export_line=$(grep -n "retarget-studio: exported" "$work/studio.log" | cut -d: -f1)
+(( preview_line < export_line )) || fail "the second preview came only after the export finished"
+size=$(identify -format "%w %h" "$work/big-retargeted.jpg")
+[[ "$size" == "3000 4000" ]] || fail "the export is $size, expected 3000 4000"
+echo "e2e: exported $size after $(elapsed) s"
+kill $pid 2>/dev/null || true
+wait $pid 2>/dev/null || true
+grep "^stats:" "$work/studio.log" || true
+echo "e2e: OK in $(elapsed) s"

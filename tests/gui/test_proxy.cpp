@@ -1,0 +1,128 @@
+// The preview pipe without a window: proxy sizes and strokes, an engine on a proxy whose results
+// come at the proxy's scale for the document's key, and the full-resolution export (its size, its
+// stop, its progress).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <stop_token>
+#include <thread>
+
+#include "document_loader.hpp"
+#include "full_export.hpp"
+#include "proxy.hpp"
+#include "retarget/io.hpp"
+#include "support/samples.hpp"
+#include "support/temp_dir.hpp"
+
+namespace {
+
+using studio::to_proxy;
+
+void wait_idle(studio::EngineSession& s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  do {
+    s.poll();
+    if (!s.busy()) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  } while (std::chrono::steady_clock::now() < end);
+  FAIL() << "the engine did not finish in time";
+}
+
+retarget::Stroke protect_at(float x, float y, float radius) {
+  retarget::Stroke s;
+  s.tool = retarget::StrokeTool::protect;
+  s.radius = radius;
+  s.points = {{x, y}};
+  return s;
+}
+
+}  // namespace
+
+TEST(Proxy, ScaleSizesAndStrokes) {
+  EXPECT_EQ(studio::proxy_scale(1280, 720), 1.0);
+  EXPECT_DOUBLE_EQ(studio::proxy_scale(6000, 4000), 1280.0 / 6000);
+  EXPECT_DOUBLE_EQ(studio::proxy_scale(3000, 5120), 0.25);
+  EXPECT_EQ(to_proxy(3000, 0.25), 750);
+  EXPECT_EQ(to_proxy(1, 0.25), 1);  // never zero
+  // A photo's pixel centre maps to the proxy's pixel centre over the same place.
+  const auto strokes = to_proxy(std::vector<retarget::Stroke>{protect_at(3.5f, 7.5f, 8)}, 0.25);
+  ASSERT_EQ(strokes.size(), 1u);
+  EXPECT_FLOAT_EQ(strokes[0].radius, 2.0f);
+  EXPECT_FLOAT_EQ(strokes[0].points[0].x, 0.5f);
+  EXPECT_FLOAT_EQ(strokes[0].points[0].y, 1.5f);
+  const auto same = to_proxy(std::vector<retarget::Stroke>{protect_at(3.5f, 7.5f, 8)}, 1.0);
+  EXPECT_EQ(same[0], protect_at(3.5f, 7.5f, 8));
+}
+
+TEST(Proxy, MakeProxyKeepsTheMetadata) {
+  const retarget::Photo photo = retarget::load_photo(retarget::test::sample_path("chelsea_cat.png"));
+  const retarget::Photo proxy = studio::make_proxy(photo, 0.5);
+  EXPECT_EQ(proxy.pixels.width(), 250);
+  EXPECT_EQ(proxy.pixels.height(), 167);
+  EXPECT_EQ(proxy.icc, photo.icc);
+  EXPECT_EQ(studio::make_proxy(photo, 1.0).pixels.width(), 500);
+}
+
+// A document loaded with a 250-px proxy limit: the engine works on the proxy, the keys and
+// strokes stay in the photo's pixels, and the result comes at the proxy's scale.
+TEST(Proxy, TheEngineOfALargePhotoWorksOnItsProxy) {
+  studio::LoadRequest req{retarget::test::sample_path("dandelions.jpg"), std::nullopt, std::nullopt, 250};
+  studio::LoadedDocument d = studio::load_document(std::move(req), {}, retarget::cpu_only_backends());
+  ASSERT_DOUBLE_EQ(d.engine->scale(), 0.5);
+  EXPECT_EQ(d.doc.photo_width(), 500);  // the document keeps the photo
+  d.doc.target.set_width_px(300);
+  studio::JobKey key = d.doc.job_key();
+  EXPECT_EQ(key.target_width, 300);
+  d.engine->submit(key, {protect_at(250, 140, 20)});
+  wait_idle(*d.engine);
+  ASSERT_EQ(d.engine->state().status, studio::EngineStatus::finished) << d.engine->state().error;
+  const auto& r = d.engine->state().results;
+  ASSERT_TRUE(r.result);
+  EXPECT_EQ(r.result->width(), 150);
+  EXPECT_EQ(r.result->height(), 141);
+  // The protect stroke landed where it was painted, at the proxy's scale.
+  ASSERT_TRUE(r.significance);
+  EXPECT_EQ(r.significance->row<float>(70)[125], 1.0f);
+  ASSERT_TRUE(d.engine->result_key());
+  EXPECT_EQ(*d.engine->result_key(), key);  // what the views compare with the document
+}
+
+TEST(Proxy, TheFullResolutionExportWritesThePhotosSize) {
+  retarget::test::TempDir dir{"retarget-proxy"};
+  auto photo =
+      std::make_shared<retarget::Photo>(retarget::load_photo(retarget::test::sample_path("dandelions.jpg")));
+  studio::JobKey key;
+  key.target_width = 300;
+  key.target_height = 281;
+  key.method = retarget::ResizeMethod::multiop;
+  studio::FullExport job{
+      photo, key,  {protect_at(250, 140, 20)}, retarget::cpu_only_backends(), dir.path() / "out.png",
+      95,    false};
+  studio::ExportProgress progress;
+  ASSERT_EQ(studio::export_full_resolution(job, {}, progress), "");
+  const retarget::Photo out = retarget::load_photo(job.path);
+  EXPECT_EQ(out.pixels.width(), 300);
+  EXPECT_EQ(out.pixels.height(), 281);
+  EXPECT_NE(progress.text(), "");
+  // An existing file is refused unless overwriting; the file stays as it was.
+  EXPECT_NE(studio::export_full_resolution(job, {}, progress), "");
+  job.overwrite = true;
+  EXPECT_EQ(studio::export_full_resolution(job, {}, progress), "");
+}
+
+TEST(Proxy, AStoppedExportLeavesNoFile) {
+  retarget::test::TempDir dir{"retarget-proxy"};
+  auto photo =
+      std::make_shared<retarget::Photo>(retarget::load_photo(retarget::test::sample_path("dandelions.jpg")));
+  studio::JobKey key;
+  key.target_width = 250;
+  key.target_height = 281;
+  studio::FullExport job{photo, key, {}, retarget::cpu_only_backends(), dir.path() / "out.png", 95, false};
+  std::stop_source stop;
+  stop.request_stop();
+  studio::ExportProgress progress;
+  EXPECT_EQ(studio::export_full_resolution(job, stop.get_token(), progress), "cancelled");
+  EXPECT_FALSE(std::filesystem::exists(job.path));
+  EXPECT_TRUE(dir.listing().empty());
+}
