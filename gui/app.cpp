@@ -895,8 +895,14 @@ void App::start_export(const std::filesystem::path& path, int quality, bool over
     // The views show the proxy's result: the export renders the photo itself, on its own thread.
     export_stop_ = std::stop_source();
     export_progress_ = std::make_shared<ExportProgress>();
-    FullExport job{doc_->photo, doc_->job_key(), doc_->history.applied_copy(), backends_.factory, path,
-                   quality,     overwrite};
+    FullExport job{doc_->photo,
+                   doc_->job_key(),
+                   doc_->history.applied_copy(),
+                   result_current() ? engine_->state().results.plan : nullptr,
+                   backends_.factory,
+                   path,
+                   quality,
+                   overwrite};
     exporting_.emplace([job = std::move(job), stop = export_stop_.get_token(),
                         progress = export_progress_]() -> std::string {
 #ifdef __linux__

@@ -527,6 +527,47 @@ struct Full {
 };
 
 // Appends the ops of one axis (given as the width of the oriented `cur`) and updates `cur`.
+// A guide plan's operators on one axis, in this plan's pixels (MultiOpOptions::guide).
+struct GuidedAxis {
+  int crop = 0, crop_x0 = -1;  // columns cropped and the window's first column (-1: no crop)
+  int seams = 0;               // seams removed or inserted
+  // Removal: the guide's own seams (sequential, on its image coarse_width wide), which the
+  // full-resolution seams follow.
+  std::vector<Seam> coarse;
+  int coarse_width = 0;
+};
+
+// The guide's crop and seams per axis, scaled by this photo's size over the guide's.
+void guided_axes(const OpPlan& guide, int w, int h, GuidedAxis& width, GuidedAxis& height) {
+  const double fx = static_cast<double>(w) / guide.source_width,
+               fy = static_cast<double>(h) / guide.source_height;
+  const auto scaled = [](int v, double f) { return static_cast<int>(std::lround(v * f)); };
+  int cur_w = guide.source_width, cur_h = guide.source_height;
+  for (const Op& op : guide.ops) {
+    if (const auto* c = std::get_if<CropOp>(&op)) {
+      if (c->width < cur_w) {
+        width.crop = scaled(cur_w - c->width, fx);
+        width.crop_x0 = scaled(c->x, fx);
+      }
+      if (c->height < cur_h) {
+        height.crop = scaled(cur_h - c->height, fy);
+        height.crop_x0 = scaled(c->y, fy);
+      }
+      cur_w = c->width;
+      cur_h = c->height;
+    } else if (const auto* sm = std::get_if<SeamOp>(&op)) {
+      const int n = static_cast<int>(sm->seams.size());
+      GuidedAxis& axis = sm->axis == Axis::width ? width : height;
+      axis.seams += scaled(n, sm->axis == Axis::width ? fx : fy);
+      if (!sm->insert) {
+        axis.coarse = sm->seams;
+        axis.coarse_width = sm->axis == Axis::width ? cur_w : cur_h;
+      }
+      (sm->axis == Axis::width ? cur_w : cur_h) += sm->insert ? n : -n;
+    }
+  }
+}
+
 // What the full-resolution build reads of the image: the intensities the seam finder would take
 // from it (seam_kernels.hpp), in one channel, upsampled bilinearly when the image is reduced.
 Image guide_intensity(const Image& image, int w, int h) {
@@ -540,15 +581,25 @@ Image guide_intensity(const Image& image, int w, int h) {
   return detail::to_image(up);
 }
 
-void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOptions& opt,
-                std::vector<Op>& ops, const JobControl& job, double from, double to) {
+void build_axis(Full& cur, Axis axis, int target, GridPoint g, const GuidedAxis* guided,
+                const MultiOpOptions& opt, std::vector<Op>& ops, const JobControl& job, double from,
+                double to) {
   const int w = cur.sig.width(), change = target - w;
   int crop = 0, seams = 0;
   const CropRules rules = crop_rules(cur.whole, cur.must, w);
-  amounts(g, change, opt.search_steps, w, rules, crop, seams);
+  if (guided) {
+    crop = std::clamp(guided->crop, 0, std::max(0, -change));
+    while (crop > 0 && !rules.any(w - crop)) --crop;
+    seams = std::min(guided->seams, std::abs(change) - crop);
+  } else {
+    amounts(g, change, opt.search_steps, w, rules, crop, seams);
+  }
   if (crop > 0) {
     double kept = 0.0;
-    const int x0 = best_window(cur.sig, w - crop, kept, rules);
+    int x0 = best_window(cur.sig, w - crop, kept, rules);
+    // The guide's window where the rules allow it: the export shows what the proxy showed.
+    if (guided && guided->crop_x0 >= 0 && guided->crop_x0 <= crop && rules.allows(guided->crop_x0, w - crop))
+      x0 = guided->crop_x0;
     if (axis == Axis::width)
       ops.push_back(CropOp{x0, 0, w - crop, cur.sig.height()});
     else
@@ -561,9 +612,15 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const MultiOpOpti
   }
   if (seams == 0) return;
   if (change < 0) {
-    SeamOp op{axis, false,
-              find_seams(cur.image, seam_significance(cur.sig, cur.keep), seams, opt.seams,
-                         sub_job(job, from, to))};
+    // Guided: the guide's seams, followed at this resolution, so the export carves where the
+    // proxy did.
+    const bool follow = guided && !guided->coarse.empty() && guided->coarse_width <= w - crop;
+    SeamOp op{
+        axis, false,
+        follow ? detail::guided_seams(cur.image, seam_significance(cur.sig, cur.keep), seams, guided->coarse,
+                                      guided->coarse_width, opt.seams, sub_job(job, from, to))
+               : find_seams(cur.image, seam_significance(cur.sig, cur.keep), seams, opt.seams,
+                            sub_job(job, from, to))};
     const std::vector<Seam> source = seams_in_source(op.seams, cur.sig.width());
     cur.image = remove_source_seams(cur.image, source);
     cur.sig = remove_source_seams(cur.sig, source);
@@ -818,21 +875,43 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
   job.report({"plan", 0, 0, 0.0, 0.05});
 
   const std::optional<Method> only = method == Method::multiop ? std::nullopt : std::optional<Method>(method);
-  const Choice choice =
-      choose(source, target_width != w ? stw : sw, target_height != h ? sth : sh, ctx, only, job);
+  GuidedAxis guided_width, guided_height;
+  Choice choice;
+  if (options.guide) {
+    // The operators of the plan made for a reduced copy, scaled, instead of a search: what the
+    // editor's proxy showed is what its export gets.
+    const OpPlan& g = *options.guide;
+    const double fx = static_cast<double>(w) / std::max(1, g.source_width),
+                 fy = static_cast<double>(h) / std::max(1, g.source_height);
+    if (g.source_width < 1 || g.source_height < 1 || g.source_width > w || g.source_height > h ||
+        std::abs(g.target_width * fx - target_width) > fx + 1 ||
+        std::abs(g.target_height * fy - target_height) > fy + 1)
+      throw Error(ErrorKind::usage, "the guide plan (" + std::to_string(g.source_width) + "x" +
+                                        std::to_string(g.source_height) + " to " +
+                                        std::to_string(g.target_width) + "x" +
+                                        std::to_string(g.target_height) + ") is not for a reduced copy of " +
+                                        std::to_string(w) + "x" + std::to_string(h) + " to " +
+                                        std::to_string(target_width) + "x" + std::to_string(target_height));
+    guided_axes(g, w, h, guided_width, guided_height);
+    choice.cost = options.guide->cost;
+  } else {
+    choice = choose(source, target_width != w ? stw : sw, target_height != h ? sth : sh, ctx, only, job);
+  }
   plan.cost = choice.cost;
   job.report({"plan", 0, 0, plan.cost, 0.7});
+  const GuidedAxis* gw = options.guide ? &guided_width : nullptr;
+  const GuidedAxis* gh = options.guide ? &guided_height : nullptr;
 
   // The full-resolution plan. The search used the working copy only to pick the fractions.
   Full cur{guide_intensity(image, w, h), significance, rigid, uncut, must};
   if (target_width != w)
-    build_axis(cur, Axis::width, target_width, choice.width, options, plan.ops, job, 0.7, 0.85);
+    build_axis(cur, Axis::width, target_width, choice.width, gw, options, plan.ops, job, 0.7, 0.85);
   int out_w = cur.sig.width(), out_h = cur.sig.height();
   Image rigid_now = cur.keep;
   if (target_height != h) {
     Full rotated{transposed(cur.image), transposed(cur.sig), transposed_mask(cur.keep),
                  transposed_mask(cur.whole), transposed_mask(cur.must)};
-    build_axis(rotated, Axis::height, target_height, choice.height, options, plan.ops, job, 0.85, 1.0);
+    build_axis(rotated, Axis::height, target_height, choice.height, gh, options, plan.ops, job, 0.85, 1.0);
     out_w = rotated.sig.height();
     out_h = rotated.sig.width();
     rigid_now = transposed_mask(rotated.keep);

@@ -36,4 +36,12 @@ void intensity_row(const Image& image, int y, float* out);
 std::vector<Seam> coarse_to_fine_seams(const Image& image, const Image& significance, int count,
                                        const SeamOptions& options, const JobControl& job);
 
+// `count` seams of `image` following given seams of a reduced copy of it (sequential, on a copy
+// `coarse_width` wide and as many rows as the seams have): a plan made for the copy, carried to
+// the full resolution with the corridors of coarse_to_fine_seams. Throws Error(usage) when the
+// seams cannot come from a reduced copy.
+std::vector<Seam> guided_seams(const Image& image, const Image& significance, int count,
+                               const std::vector<Seam>& coarse_sequential, int coarse_width,
+                               const SeamOptions& options, const JobControl& job);
+
 }  // namespace retarget::detail

@@ -147,44 +147,36 @@ struct Corridor {
 
 }  // namespace
 
-std::vector<Seam> coarse_to_fine_seams(const Image& image, const Image& significance, int count,
-                                       const SeamOptions& options, const JobControl& job) {
-  const int w = image.width(), h = image.height();
-  const double scale = static_cast<double>(options.exact_max_side) / std::max(w, h);
-  const int wl = std::max(1, static_cast<int>(std::lround(w * scale)));
-  const int hl = std::max(1, static_cast<int>(std::lround(h * scale)));
-  job.check_cancel();
+namespace {
 
-  // Full-resolution intensities and costs, then the coarse copy.
-  Image lum_image(w, h, 1, SampleType::f32), cost_image(w, h, 1, SampleType::f32);
+// The full-resolution intensities (for forward energy) and pixel costs of find_seams.
+struct FullCosts {
+  Image lum, cost;
+};
+
+FullCosts full_costs(const Image& image, const Image& significance, const SeamOptions& options) {
+  const int w = image.width(), h = image.height();
+  FullCosts fc{Image(w, h, 1, SampleType::f32), Image(w, h, 1, SampleType::f32)};
   const ReservedCosts reserved = reserved_costs(h, options.significance_weight);
   cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& rows) {
     for (int y = rows.start; y < rows.end; ++y) {
-      if (options.forward_energy) intensity_row(image, y, lum_image.row<float>(y));
+      if (options.forward_energy) intensity_row(image, y, fc.lum.row<float>(y));
       const float* s = significance.row<float>(y);
-      float* c = cost_image.row<float>(y);
+      float* c = fc.cost.row<float>(y);
       for (int x = 0; x < w; ++x) c[x] = pixel_cost(s[x], reserved, options.significance_weight);
     }
   });
-  Image coarse_lum(wl, hl, 1, SampleType::f32);
-  {
-    cv::Mat dst = as_mat(coarse_lum);
-    cv::resize(as_mat(lum_image), dst, dst.size(), 0, 0, cv::INTER_AREA);
-  }
-  const float* lum = lum_image.row<float>(0);
-  const float* cost = cost_image.row<float>(0);
-  const int coarse_count =
-      std::clamp(static_cast<int>(std::lround(static_cast<double>(count) * wl / w)), 1, wl);
-  SeamOptions exact = options;
-  exact.exact_max_side = 0;
-  JobControl coarse_job{job.stop, {}};
-  if (job.on_progress)
-    coarse_job.on_progress = [&job](const Progress& p) {
-      job.report({"seams", 0, 0, 0.0, 0.3 * p.fraction});
-    };
-  const std::vector<Seam> coarse = seams_in_source(
-      find_seams(coarse_lum, pooled_significance(significance, wl, hl), coarse_count, exact, coarse_job), wl);
+  return fc;
+}
 
+// `count` full-resolution seams following the coarse source seams of a wl x hl copy (step 3 of
+// the file comment). Progress runs from `from` to 1.
+std::vector<Seam> follow_coarse(const FullCosts& fc, int count, const std::vector<Seam>& coarse, int wl,
+                                int hl, const JobControl& job, double from) {
+  const int w = fc.lum.width(), h = fc.lum.height();
+  const int coarse_count = static_cast<int>(coarse.size());
+  const float* lum = fc.lum.row<float>(0);
+  const float* cost = fc.cost.row<float>(0);
   const int slack = static_cast<int>(std::ceil(static_cast<double>(w) / wl)) + 1;
   AliveColumns alive(w, h);
   Corridor cor(h);
@@ -290,9 +282,52 @@ std::vector<Seam> coarse_to_fine_seams(const Image& image, const Image& signific
     }
     for (int y = 0; y < h; ++y) alive.remove(y, cor.stored[cor.offset[y] + (seam[y] - cor.first[y] + 1)]);
     if ((j + 1) % report_every == 0 || j + 1 == count)
-      job.report({"seams", 0, j + 1, 0.0, 0.3 + 0.7 * static_cast<double>(j + 1) / count});
+      job.report({"seams", 0, j + 1, 0.0, from + (1.0 - from) * (j + 1) / count});
   }
   return seams;
+}
+
+}  // namespace
+
+std::vector<Seam> coarse_to_fine_seams(const Image& image, const Image& significance, int count,
+                                       const SeamOptions& options, const JobControl& job) {
+  const int w = image.width(), h = image.height();
+  const double scale = static_cast<double>(options.exact_max_side) / std::max(w, h);
+  const int wl = std::max(1, static_cast<int>(std::lround(w * scale)));
+  const int hl = std::max(1, static_cast<int>(std::lround(h * scale)));
+  job.check_cancel();
+  const FullCosts fc = full_costs(image, significance, options);
+  Image coarse_lum(wl, hl, 1, SampleType::f32);
+  {
+    cv::Mat dst = as_mat(coarse_lum);
+    cv::resize(as_mat(fc.lum), dst, dst.size(), 0, 0, cv::INTER_AREA);
+  }
+  const int coarse_count =
+      std::clamp(static_cast<int>(std::lround(static_cast<double>(count) * wl / w)), 1, wl);
+  SeamOptions exact = options;
+  exact.exact_max_side = 0;
+  JobControl coarse_job{job.stop, {}};
+  if (job.on_progress)
+    coarse_job.on_progress = [&job](const Progress& p) {
+      job.report({"seams", 0, 0, 0.0, 0.3 * p.fraction});
+    };
+  const std::vector<Seam> coarse = seams_in_source(
+      find_seams(coarse_lum, pooled_significance(significance, wl, hl), coarse_count, exact, coarse_job), wl);
+
+  return follow_coarse(fc, count, coarse, wl, hl, job, 0.3);
+}
+
+std::vector<Seam> guided_seams(const Image& image, const Image& significance, int count,
+                               const std::vector<Seam>& coarse_sequential, int coarse_width,
+                               const SeamOptions& options, const JobControl& job) {
+  if (count < 1 || coarse_sequential.empty() || coarse_width < 1 || coarse_width > image.width() ||
+      coarse_sequential[0].empty() || static_cast<int>(coarse_sequential[0].size()) > image.height())
+    throw Error(ErrorKind::usage,
+                "guided seams: the coarse seams do not belong to a reduced copy of the image");
+  job.check_cancel();
+  const std::vector<Seam> coarse = seams_in_source(coarse_sequential, coarse_width);
+  return follow_coarse(full_costs(image, significance, options), count, coarse, coarse_width,
+                       static_cast<int>(coarse[0].size()), job, 0.0);
 }
 
 }  // namespace retarget::detail

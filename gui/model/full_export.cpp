@@ -26,6 +26,7 @@ std::string export_full_resolution(const FullExport& job, std::stop_token stop, 
     retarget::Pipeline pipeline(*job.photo, job.backends);
     retarget::PipelineOptions options;
     options.keep_levels = false;  // nothing shows this run's levels
+    options.multiop.guide = job.plan;
     pipeline.set_options(options);
     pipeline.set_target(job.key.target_width, job.key.target_height);
     pipeline.set_method(job.key.method);

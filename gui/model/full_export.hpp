@@ -21,6 +21,9 @@ struct FullExport {
   std::shared_ptr<const retarget::Photo> photo;  // the document's, full resolution
   JobKey key;                                    // in the photo's pixels
   std::vector<retarget::Stroke> strokes;         // in the photo's pixels
+  // The proxy's plan for this key (null: none current): the export takes its operators, scaled,
+  // so that it is the preview at full size (MultiOpOptions::guide).
+  std::shared_ptr<const retarget::OpPlan> plan;
   retarget::BackendFactory backends;
   std::filesystem::path path;
   int quality = 95;

@@ -12,6 +12,7 @@
 
 #include "retarget/error.hpp"
 #include "retarget/seam_carving.hpp"
+#include "seam_kernels.hpp"
 #include "support/images.hpp"
 #include "support/samples.hpp"
 
@@ -201,4 +202,24 @@ TEST(SeamRefinement, HonoursCancellationBetweenSeams) {
   }
   EXPECT_GE(last, 0.5);
   EXPECT_LT(last, 0.6);
+}
+
+// Seams following a reduced copy's seams (the editor's proxy plan carried to full size) stay in the
+// corridors of those seams: straight coarse seams at columns 10 and 30 of a 50-px copy give
+// full-resolution seams within a few pixels of columns 40 and 120 of the 200-px image.
+TEST(SeamRefinement, GuidedSeamsFollowTheCopysSeams) {
+  const int w = 200, h = 120;
+  const Image img = noise_f32(w, h, 8);
+  const Image sig = noise_f32(w, h, 9, 0.2f, 0.8f);
+  // Sequential on the copy: column 30 first, then column 10 (still 10 after the first removal).
+  const std::vector<Seam> coarse = {Seam(30, 30), Seam(30, 10)};
+  const auto seams = retarget::detail::guided_seams(img, sig, 8, coarse, 50, {}, {});
+  ASSERT_EQ(seams.size(), 8u);
+  expect_connected(seams, w, h);
+  const auto source = retarget::seams_in_source(seams, w);
+  for (std::size_t i = 0; i < source.size(); ++i) {
+    const int centre = i < 4 ? 122 : 42;  // the footprints: columns 120..123 and 40..43
+    for (int y = 0; y < h; ++y) EXPECT_LE(std::abs(source[i][y] - centre), 8) << "seam " << i << " row " << y;
+  }
+  EXPECT_THROW(retarget::detail::guided_seams(img, sig, 8, coarse, 500, {}, {}), Error);
 }

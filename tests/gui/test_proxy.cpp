@@ -12,6 +12,8 @@
 #include "full_export.hpp"
 #include "proxy.hpp"
 #include "retarget/io.hpp"
+#include "retarget/multiop.hpp"
+#include "retarget/op_plan.hpp"
 #include "support/samples.hpp"
 #include "support/temp_dir.hpp"
 
@@ -97,7 +99,7 @@ TEST(Proxy, TheFullResolutionExportWritesThePhotosSize) {
   key.target_height = 281;
   key.method = retarget::ResizeMethod::multiop;
   studio::FullExport job{
-      photo, key,  {protect_at(250, 140, 20)}, retarget::cpu_only_backends(), dir.path() / "out.png",
+      photo, key,  {protect_at(250, 140, 20)}, nullptr, retarget::cpu_only_backends(), dir.path() / "out.png",
       95,    false};
   studio::ExportProgress progress;
   ASSERT_EQ(studio::export_full_resolution(job, {}, progress), "");
@@ -111,6 +113,48 @@ TEST(Proxy, TheFullResolutionExportWritesThePhotosSize) {
   EXPECT_EQ(studio::export_full_resolution(job, {}, progress), "");
 }
 
+// The export of a proxy's result takes the proxy's plan: the same operators, scaled (the crop
+// window and the seam count), so that it shows what the preview showed.
+TEST(Proxy, TheExportFollowsTheProxysPlan) {
+  studio::LoadRequest req{retarget::test::sample_path("dandelions.jpg"), std::nullopt, std::nullopt, 250};
+  studio::LoadedDocument d = studio::load_document(std::move(req), {}, retarget::cpu_only_backends());
+  d.doc.target.set_width_px(300);
+  d.doc.method = retarget::ResizeMethod::multiop;
+  d.engine->submit(d.doc.job_key(), {});
+  wait_idle(*d.engine);
+  const auto proxy_plan = d.engine->state().results.plan;
+  ASSERT_TRUE(proxy_plan);
+  retarget::test::TempDir dir{"retarget-proxy"};
+  studio::FullExport job{
+      d.doc.photo, d.doc.job_key(), {}, proxy_plan, retarget::cpu_only_backends(), dir.path() / "out.png", 95,
+      false};
+  studio::ExportProgress progress;
+  ASSERT_EQ(studio::export_full_resolution(job, {}, progress), "");
+  EXPECT_EQ(retarget::load_photo(job.path).pixels.width(), 300);
+  // The same plan at full size: the guided plan's operators are the proxy's, doubled.
+  retarget::MultiOpOptions guided;
+  guided.guide = proxy_plan;
+  const retarget::Image px = retarget::convert(d.doc.photo->pixels, retarget::SampleType::f32);
+  const retarget::Image flat(px.width(), px.height(), 1, retarget::SampleType::f32);
+  const retarget::OpPlan full =
+      retarget::plan_retarget(px, flat, 300, 281, retarget::Method::multiop, guided);
+  int proxy_crop = 0, full_crop = 0, proxy_seams = 0, full_seams = 0;
+  for (const auto& op : proxy_plan->ops) {
+    if (const auto* c = std::get_if<retarget::CropOp>(&op)) proxy_crop = 250 - c->width;
+    if (const auto* s = std::get_if<retarget::SeamOp>(&op)) proxy_seams += static_cast<int>(s->seams.size());
+  }
+  for (const auto& op : full.ops) {
+    if (const auto* c = std::get_if<retarget::CropOp>(&op)) full_crop = 500 - c->width;
+    if (const auto* s = std::get_if<retarget::SeamOp>(&op)) full_seams += static_cast<int>(s->seams.size());
+  }
+  EXPECT_EQ(full_crop, 2 * proxy_crop);
+  EXPECT_EQ(full_seams, 2 * proxy_seams);
+  EXPECT_GT(proxy_crop + proxy_seams, 0) << "the sample's plan should crop or carve";
+  // A guide for another target is refused.
+  EXPECT_THROW(retarget::plan_retarget(px, flat, 400, 281, retarget::Method::multiop, guided),
+               retarget::Error);
+}
+
 TEST(Proxy, AStoppedExportLeavesNoFile) {
   retarget::test::TempDir dir{"retarget-proxy"};
   auto photo =
@@ -118,7 +162,8 @@ TEST(Proxy, AStoppedExportLeavesNoFile) {
   studio::JobKey key;
   key.target_width = 250;
   key.target_height = 281;
-  studio::FullExport job{photo, key, {}, retarget::cpu_only_backends(), dir.path() / "out.png", 95, false};
+  studio::FullExport job{photo, key,  {}, nullptr, retarget::cpu_only_backends(), dir.path() / "out.png",
+                         95,    false};
   std::stop_source stop;
   stop.request_stop();
   studio::ExportProgress progress;

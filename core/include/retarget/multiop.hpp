@@ -23,6 +23,8 @@
 // resolution: crop window, seams found on the full-resolution image, one final ScaleOp.
 #pragma once
 
+#include <memory>
+
 #include "retarget/image.hpp"
 #include "retarget/op_plan.hpp"
 #include "retarget/progress.hpp"
@@ -50,6 +52,11 @@ struct MultiOpOptions {
   // preferred it on 59% / 55% of the changed sheets; the same raise when shrinking lost (29-38%).
   double enlarging_structure_significance = 0.15;
   int dominant_colours = 8;  // size of the dominant colour descriptor's palette
+  // A plan made for a reduced copy of the same photo and target (the editor's proxy): when set,
+  // the plan takes its operators, scaled (columns cropped and where, seams per axis), instead of
+  // searching, so that the full-resolution result is the proxy's at a larger size. The seams are
+  // found again at this resolution; the kept regions' rules still hold.
+  std::shared_ptr<const OpPlan> guide;
 };
 
 // Plans a resize of `image` (with its 1-channel f32 `significance` of the same size; the image may
