@@ -500,6 +500,7 @@ void App::draw_ui(const PanelContext& ctx) {
     else if (!ctx.result_current)
       g.badge = busy ? "Updating..." : "Out of date: press R";
   }
+  if (doc_ && engine_) g.resolution = view_resolution();
   if (doc_ && overlay_.state_id != doc_->history.state_id() && overlay_.count <= doc_->history.undo_steps() &&
       doc_->history.state_id_at(overlay_.count) == overlay_.state_id)
     g.pending = doc_->history.applied().subspan(overlay_.count);
@@ -933,6 +934,30 @@ void App::start_export(const std::filesystem::path& path, int quality, bool over
     wake_ui();
     return err;
   });
+}
+
+std::string App::view_resolution() const {
+  // Which pixels the view shows: the photo's, the proxy's masks over it, or a (proxy) result.
+  const double s = engine_->scale();
+  const auto size = [](int w, int h) { return std::to_string(w) + "x" + std::to_string(h); };
+  const std::string photo = "photo " + size(doc_->photo_width(), doc_->photo_height());
+  const std::string masks =
+      s < 1.0 ? ", masks at " + size(to_proxy(doc_->photo_width(), s), to_proxy(doc_->photo_height(), s))
+              : "";
+  const auto& r = engine_->state().results;
+  const retarget::Image* shown = editor_.view == View::initial ? r.initial.get() : r.result.get();
+  const std::string result = !shown ? ""
+                             : s < 1.0
+                                 ? "preview " + size(shown->width(), shown->height()) + " (the export " +
+                                       size(doc_->target.width_px(), doc_->target.height_px()) + ")"
+                                 : "result " + size(shown->width(), shown->height());
+  switch (editor_.view) {
+    case View::original: return photo;
+    case View::tmask:
+    case View::saliency: return photo + masks;
+    case View::split: return result.empty() ? photo : photo + " | " + result;
+    default: return result;
+  }
 }
 
 void App::report_result() {

@@ -91,7 +91,8 @@ class App {
   void offer_recovery();
   void drop_recovery();
   void start_export(const std::filesystem::path& path, int quality, bool overwrite);
-  void report_result();  // prints a line when a new result of the current job arrives
+  void report_result();                 // prints a line when a new result of the current job arrives
+  std::string view_resolution() const;  // the canvas corner's note of what size the view shows
   void poll_tasks();
   void remember_recent(const std::filesystem::path& path);
 

@@ -141,6 +141,10 @@ CanvasInfo CanvasPanel::draw(const Rect& area, const CanvasGeometry& g, EditorSt
     label(dl, ImVec2(std::min(area.x + area.w - 50, top.x + 16), area.y + 10), "after");
   }
   if (!g.badge.empty()) label(dl, ImVec2(area.x + 12, area.y + area.h - 30), g.badge.c_str());
+  if (!g.resolution.empty()) {
+    const float width = ImGui::CalcTextSize(g.resolution.c_str()).x;
+    label(dl, ImVec2(area.x + area.w - width - 16, area.y + area.h - 30), g.resolution.c_str());
+  }
   if (!g.hint.empty()) {
     const ImVec2 size = ImGui::CalcTextSize(g.hint.c_str());
     label(dl, ImVec2(area.x + (area.w - size.x) / 2, area.y + (area.h - size.y) / 2), g.hint.c_str());

@@ -20,8 +20,9 @@ struct CanvasGeometry {
   Rect compare;  // before/after: the span the divider moves over
   bool can_paint = false;
   bool split = false;
-  std::string hint;   // centred text when there is nothing to show ("press R to run")
-  std::string badge;  // corner text ("out of date", "level 2/3, iteration 4")
+  std::string hint;        // centred text when there is nothing to show ("press R to run")
+  std::string badge;       // corner text ("out of date", "level 2/3, iteration 4")
+  std::string resolution;  // top-right corner: the size of what the view shows ("preview 640x853 ...")
   // Committed strokes the overlay texture does not show yet (it is rebuilt on a task): drawn
   // like the stroke in progress so nothing flickers between release and the new overlay.
   std::span<const retarget::Stroke> pending;
