@@ -737,6 +737,7 @@ void App::poll_tasks() {
       }
       doc_ = std::move(d.doc);
       engine_ = std::move(d.engine);
+      reported_generation_ = 0;  // the new engine counts its jobs from 1
       full_requested_ = args_.run || (args_.view && !is_photo_view(*args_.view));
       if (args_.width || args_.height || args_.method || args_.backend) {
         // The command line's parameters apply to the first document only.
