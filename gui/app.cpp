@@ -8,7 +8,6 @@
 #include <imgui.h>
 #include <imgui_impl_glfw.h>
 #include <imgui_impl_opengl3.h>
-#include <signal.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -24,6 +23,7 @@
 #include "render/gl_resources.hpp"
 #include "resources.hpp"
 #include "retarget/error.hpp"
+#include "retarget/stop_signals.hpp"
 #include "shortcuts.hpp"
 #include "stroke_overlay.hpp"
 
@@ -243,13 +243,7 @@ void App::shutdown() {
 
 int App::run() {
   std::string error;
-  struct sigaction action {};
-  action.sa_handler = on_stop_signal;
-  sigemptyset(&action.sa_mask);
-  action.sa_flags = SA_RESTART;
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-  std::signal(SIGXFSZ, SIG_IGN);  // past the file-size limit a write fails (EFBIG) and says so
+  retarget::install_stop_signals(on_stop_signal);
   if (!init(error)) {
     std::fprintf(stderr, "retarget-studio: %s\n", error.c_str());
     shutdown();

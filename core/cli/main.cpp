@@ -4,7 +4,6 @@
 // size), 4 internal error (including failed writes), 130 interrupted (SIGINT), 143 terminated
 // (SIGTERM).
 #include <fcntl.h>
-#include <signal.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -19,6 +18,7 @@
 
 #include "commands.hpp"
 #include "retarget/error.hpp"
+#include "retarget/stop_signals.hpp"
 
 #ifdef RETARGET_HAVE_CUDA
 #include "retarget_cuda/backend.hpp"
@@ -69,13 +69,7 @@ class SignalStop {
         source_.request_stop();
       }
     });
-    struct sigaction action {};
-    action.sa_handler = on_signal;
-    sigemptyset(&action.sa_mask);
-    action.sa_flags = SA_RESTART;
-    sigaction(SIGINT, &action, nullptr);
-    sigaction(SIGTERM, &action, nullptr);
-    std::signal(SIGXFSZ, SIG_IGN);
+    retarget::install_stop_signals(on_signal);
   }
   ~SignalStop() {
     const unsigned char wake = kWake;
