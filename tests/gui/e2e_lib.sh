@@ -46,3 +46,27 @@ e2e_find_window() {
   done
   fail "no window appeared"
 }
+
+# e2e_wait_title TEXT SECONDS: waits until the window title (which shows the engine's state)
+# contains TEXT; fails when the program ($pid) exits first or the time runs out. Uses $wid.
+e2e_wait_title() {
+  local want=$1 limit=$2
+  for _ in $(seq 1 $((limit * 5))); do
+    title=$(xdotool getwindowname "$wid" 2>/dev/null || true)
+    [[ "$title" == *"$want"* ]] && return 0
+    kill -0 "$pid" 2>/dev/null || fail "the program exited while waiting for \"$want\""
+    sleep 0.2
+  done
+  fail "title never showed \"$want\" (last: \"$title\")"
+}
+
+# e2e_wait_log_line PATTERN COUNT SECONDS: waits until $work/studio.log holds COUNT lines matching
+# PATTERN; fails when the program ($pid) exits first or the time runs out.
+e2e_wait_log_line() {
+  for _ in $(seq 1 $(($3 * 5))); do
+    (( $(grep -c "$1" "$work/studio.log" || true) >= $2 )) && return 0
+    kill -0 "$pid" 2>/dev/null || fail "the program exited while waiting for \"$1\""
+    sleep 0.2
+  done
+  fail "the log never said \"$1\" $2 times"
+}

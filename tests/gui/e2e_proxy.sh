@@ -28,25 +28,6 @@ pid=$!
 trap 'kill $pid 2>/dev/null || true' EXIT
 e2e_find_window $pid
 
-wait_title() {
-  local want=$1 limit=$2
-  for _ in $(seq 1 $((limit * 5))); do
-    title=$(xdotool getwindowname "$wid" 2>/dev/null || true)
-    [[ "$title" == *"$want"* ]] && return 0
-    kill -0 $pid 2>/dev/null || fail "the program exited while waiting for \"$want\""
-    sleep 0.2
-  done
-  fail "title never showed \"$want\" (last: \"$title\")"
-}
-# Waits until the log holds at least $2 lines matching $1 ($3 seconds at most).
-wait_log_line() {
-  for _ in $(seq 1 $(($3 * 5))); do
-    (( $(grep -c "$1" "$work/studio.log" || true) >= $2 )) && return 0
-    kill -0 $pid 2>/dev/null || fail "the program exited while waiting for \"$1\""
-    sleep 0.2
-  done
-  fail "the log never said \"$1\" $2 times"
-}
 # Paints a stroke across the canvas at height $1, runs (R) and waits for preview number $2.
 stroke_and_preview() {
   local y=$1 n=$2 start
@@ -54,11 +35,11 @@ stroke_and_preview() {
   sleep 0.3
   start=$(date +%s.%N)
   xdotool key r
-  wait_log_line "retarget-studio: preview [0-9]*x[0-9]* ready" "$n" 240
+  e2e_wait_log_line "retarget-studio: preview [0-9]*x[0-9]* ready" "$n" 240
   echo "e2e: preview $n $(awk -v s="$start" -v e="$(date +%s.%N)" 'BEGIN {printf "%.1f", e - s}') s after its stroke"
 }
 
-wait_title "analysis ready" 240
+e2e_wait_title "analysis ready" 240
 echo "e2e: analysis of the proxy ready after $(elapsed) s"
 grep -q "opened $work/big.jpg (6000x4000" "$work/studio.log" || fail "the photo did not open at 6000x4000"
 eval "$(xdotool getwindowgeometry --shell "$wid")"
@@ -78,7 +59,7 @@ grep -q "exporting $work/big-retargeted.jpg at full resolution (3000x4000)" "$wo
 echo "e2e: export started after $(elapsed) s"
 # ... while the editor stays usable: another stroke's preview comes before the export is done.
 stroke_and_preview $((cy + 40)) 2
-wait_log_line "retarget-studio: exported $work/big-retargeted.jpg" 1 600
+e2e_wait_log_line "retarget-studio: exported $work/big-retargeted.jpg" 1 600
 preview_line=$(grep -n "retarget-studio: preview" "$work/studio.log" | sed -n 2p | cut -d: -f1)
 export_line=$(grep -n "retarget-studio: exported" "$work/studio.log" | cut -d: -f1)
 (( preview_line < export_line )) || fail "the second preview came only after the export finished"

@@ -35,31 +35,12 @@ trap 'kill $pid 2>/dev/null || true' EXIT
 
 e2e_find_window $pid
 
-# Waits until the window title (which shows the engine's state) contains $1.
-wait_title() {
-  local want=$1 limit=$2
-  for _ in $(seq 1 $((limit * 5))); do
-    title=$(xdotool getwindowname "$wid" 2>/dev/null || true)
-    [[ "$title" == *"$want"* ]] && return 0
-    kill -0 $pid 2>/dev/null || fail "the program exited while waiting for \"$want\""
-    sleep 0.2
-  done
-  fail "title never showed \"$want\" (last: \"$title\")"
-}
-# Waits until the log holds at least $2 lines matching $1.
-wait_log_line() {
-  for _ in $(seq 1 $(($3 * 5))); do
-    (( $(grep -c "$1" "$work/studio.log" || true) >= $2 )) && return 0
-    sleep 0.2
-  done
-  fail "the log never said \"$1\" $2 times"
-}
 wait_file() {
   for _ in $(seq 1 $(($2 * 5))); do [[ -s "$1" ]] && return 0; sleep 0.2; done
   fail "$1 was not written"
 }
 
-wait_title "analysis ready" 120
+e2e_wait_title "analysis ready" 120
 echo "e2e: analysis ready after $(elapsed) s"
 
 # The canvas lies between the 300-px tool panel and the 330-px engine panel; the photo is fitted
@@ -71,7 +52,7 @@ e2e_paint "$wid" $((cx - 120)) $((cx + 120)) "$cy" 8
 sleep 0.3
 
 xdotool key r
-wait_title "result ready" 120
+e2e_wait_title "result ready" 120
 echo "e2e: result ready after $(elapsed) s"
 
 xdotool key ctrl+s
@@ -113,7 +94,7 @@ sleep 4  # the export (400 px) opens in well under a second when nothing asks
 xdotool key Escape
 sleep 0.5
 xdotool key ctrl+s
-wait_log_line "saved session" 2 20
+e2e_wait_log_line "saved session" 2 20
 # The file browser may open after the click on a loaded machine: close it and try again.
 for _ in $(seq 1 4); do
   open_export
@@ -121,7 +102,7 @@ for _ in $(seq 1 4); do
   xdotool key Escape
   sleep 0.5
 done
-wait_title "photo-retargeted.jpg" 60
+e2e_wait_title "photo-retargeted.jpg" 60
 xdotool key ctrl+q
 for _ in $(seq 1 50); do kill -0 $pid 2>/dev/null || break; sleep 0.2; done
 kill -0 $pid 2>/dev/null && fail "the program did not quit on Ctrl+Q"
