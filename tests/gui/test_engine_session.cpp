@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "engine_session.hpp"
+#include "gui/engine_wait.hpp"
 #include "retarget/io.hpp"
 #include "support/cpu_time.hpp"
 #include "support/samples.hpp"
@@ -22,6 +23,7 @@ namespace {
 using studio::EngineSession;
 using studio::EngineStatus;
 using studio::JobKey;
+using studio::test::wait_idle;
 
 retarget::Photo small_sample() {
   // The bundled sample, box-shrunk to 125x70 so a full run takes well under a second.
@@ -38,17 +40,6 @@ retarget::Photo small_sample() {
       }
   p.pixels = std::move(out);
   return p;
-}
-
-// Polls like the UI does, until the latest job is over (or a timeout).
-void wait_idle(EngineSession& s, std::chrono::seconds timeout = std::chrono::seconds(120)) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  do {
-    s.poll();
-    if (!s.busy()) return;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  } while (std::chrono::steady_clock::now() < end);
-  FAIL() << "the engine did not finish in time";
 }
 
 retarget::Stroke protect_stroke() {

@@ -3,13 +3,13 @@
 // stop, its progress).
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <filesystem>
+#include <memory>
 #include <stop_token>
-#include <thread>
 
 #include "document_loader.hpp"
 #include "full_export.hpp"
+#include "gui/engine_wait.hpp"
 #include "proxy.hpp"
 #include "retarget/io.hpp"
 #include "retarget/multiop.hpp"
@@ -20,16 +20,7 @@
 namespace {
 
 using studio::to_proxy;
-
-void wait_idle(studio::EngineSession& s) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  do {
-    s.poll();
-    if (!s.busy()) return;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  } while (std::chrono::steady_clock::now() < end);
-  FAIL() << "the engine did not finish in time";
-}
+using studio::test::wait_idle;
 
 retarget::Stroke protect_at(float x, float y, float radius) {
   retarget::Stroke s;
@@ -37,6 +28,12 @@ retarget::Stroke protect_at(float x, float y, float radius) {
   s.radius = radius;
   s.points = {{x, y}};
   return s;
+}
+
+// The dandelions sample at its 500x281, shared as the editor's document shares its photo.
+std::shared_ptr<const retarget::Photo> dandelions() {
+  return std::make_shared<const retarget::Photo>(
+      retarget::load_photo(retarget::test::sample_path("dandelions.jpg")));
 }
 
 }  // namespace
@@ -92,8 +89,7 @@ TEST(Proxy, TheEngineOfALargePhotoWorksOnItsProxy) {
 
 TEST(Proxy, TheFullResolutionExportWritesThePhotosSize) {
   retarget::test::TempDir dir{"retarget-proxy"};
-  auto photo =
-      std::make_shared<retarget::Photo>(retarget::load_photo(retarget::test::sample_path("dandelions.jpg")));
+  const auto photo = dandelions();
   studio::JobKey key;
   key.target_width = 300;
   key.target_height = 281;
@@ -157,8 +153,7 @@ TEST(Proxy, TheExportFollowsTheProxysPlan) {
 
 TEST(Proxy, AStoppedExportLeavesNoFile) {
   retarget::test::TempDir dir{"retarget-proxy"};
-  auto photo =
-      std::make_shared<retarget::Photo>(retarget::load_photo(retarget::test::sample_path("dandelions.jpg")));
+  const auto photo = dandelions();
   studio::JobKey key;
   key.target_width = 250;
   key.target_height = 281;
