@@ -537,10 +537,21 @@ struct GuidedAxis {
   int coarse_width = 0;
 };
 
-// The guide's crop and seams per axis, scaled by this photo's size over the guide's.
-void guided_axes(const OpPlan& guide, int w, int h, GuidedAxis& width, GuidedAxis& height) {
-  const double fx = static_cast<double>(w) / guide.source_width,
-               fy = static_cast<double>(h) / guide.source_height;
+// The guide's crop and seams per axis, scaled by this photo's size over the guide's. Throws
+// Error(usage) for a guide that is not a plan of a reduced copy to the same target.
+void guided_axes(const OpPlan& guide, int w, int h, int target_width, int target_height, GuidedAxis& width,
+                 GuidedAxis& height) {
+  const double fx = static_cast<double>(w) / std::max(1, guide.source_width),
+               fy = static_cast<double>(h) / std::max(1, guide.source_height);
+  if (guide.source_width < 1 || guide.source_height < 1 || guide.source_width > w ||
+      guide.source_height > h || std::abs(guide.target_width * fx - target_width) > fx + 1 ||
+      std::abs(guide.target_height * fy - target_height) > fy + 1)
+    throw Error(ErrorKind::usage,
+                "the guide plan (" + std::to_string(guide.source_width) + "x" +
+                    std::to_string(guide.source_height) + " to " + std::to_string(guide.target_width) + "x" +
+                    std::to_string(guide.target_height) + ") is not for a reduced copy of " +
+                    std::to_string(w) + "x" + std::to_string(h) + " to " + std::to_string(target_width) +
+                    "x" + std::to_string(target_height));
   const auto scaled = [](int v, double f) { return static_cast<int>(std::lround(v * f)); };
   int cur_w = guide.source_width, cur_h = guide.source_height;
   for (const Op& op : guide.ops) {
@@ -880,19 +891,7 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
   if (options.guide) {
     // The operators of the plan made for a reduced copy, scaled, instead of a search: what the
     // editor's proxy showed is what its export gets.
-    const OpPlan& g = *options.guide;
-    const double fx = static_cast<double>(w) / std::max(1, g.source_width),
-                 fy = static_cast<double>(h) / std::max(1, g.source_height);
-    if (g.source_width < 1 || g.source_height < 1 || g.source_width > w || g.source_height > h ||
-        std::abs(g.target_width * fx - target_width) > fx + 1 ||
-        std::abs(g.target_height * fy - target_height) > fy + 1)
-      throw Error(ErrorKind::usage, "the guide plan (" + std::to_string(g.source_width) + "x" +
-                                        std::to_string(g.source_height) + " to " +
-                                        std::to_string(g.target_width) + "x" +
-                                        std::to_string(g.target_height) + ") is not for a reduced copy of " +
-                                        std::to_string(w) + "x" + std::to_string(h) + " to " +
-                                        std::to_string(target_width) + "x" + std::to_string(target_height));
-    guided_axes(g, w, h, guided_width, guided_height);
+    guided_axes(*options.guide, w, h, target_width, target_height, guided_width, guided_height);
     choice.cost = options.guide->cost;
   } else {
     choice = choose(source, target_width != w ? stw : sw, target_height != h ? sth : sh, ctx, only, job);

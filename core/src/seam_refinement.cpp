@@ -145,10 +145,6 @@ struct Corridor {
   }
 };
 
-}  // namespace
-
-namespace {
-
 // The full-resolution intensities (for forward energy) and pixel costs of find_seams.
 struct FullCosts {
   Image lum, cost;
