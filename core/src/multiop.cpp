@@ -718,6 +718,17 @@ void check_options(const MultiOpOptions& o) {
 
 }  // namespace
 
+void check_target_size(int target_width, int target_height, int width, int height) {
+  const auto check = [](int t, int s, const char* axis) {
+    if (t < 1 || t > 4 * s)
+      throw Error(ErrorKind::usage, std::string("target ") + axis + " " + std::to_string(t) +
+                                        " is out of range 1.." + std::to_string(4 * s) + " (4x the source " +
+                                        axis + ")");
+  };
+  check(target_width, width, "width");
+  check(target_height, height, "height");
+}
+
 const char* to_string(Method method) {
   switch (method) {
     case Method::scale: return "scale";
@@ -762,14 +773,7 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
       throw Error(ErrorKind::usage,
                   "plan_retarget: the kept regions must be a 1-channel u8 mask of the image's size " +
                       std::to_string(w) + "x" + std::to_string(h));
-  const auto check_target = [](int t, int s, const char* axis) {
-    if (t < 1 || t > 4 * s)
-      throw Error(ErrorKind::usage, std::string("target ") + axis + " " + std::to_string(t) +
-                                        " is out of range 1.." + std::to_string(4 * s) + " (4x the source " +
-                                        axis + ")");
-  };
-  check_target(target_width, w, "width");
-  check_target(target_height, h, "height");
+  check_target_size(target_width, target_height, w, h);
   if (method == Method::crop && (target_width > w || target_height > h))
     throw Error(ErrorKind::usage, "crop cannot enlarge: the target " + std::to_string(target_width) + "x" +
                                       std::to_string(target_height) + " is larger than the source " +

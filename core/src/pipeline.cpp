@@ -562,6 +562,22 @@ std::function<void()> Pipeline::independent_work(Stage s, const JobControl& job)
   }
 }
 
+Method Pipeline::plan_method() const {
+  static constexpr Method kPlanMethod[] = {Method::scale, Method::crop, Method::seam, Method::multiop,
+                                           Method::multiop};
+  return kPlanMethod[static_cast<int>(method_)];
+}
+
+Image Pipeline::plan_pieces(const Image& significance, Method m, int tw, int th, Image& whole,
+                            Image& droppable) const {
+  // Objects too large to keep rigid are still not cut by the crop (it may cut only scenery); it
+  // may leave out whole an object that is not salient rather than scale the photo to keep it.
+  static const DetectedObjects kNone;
+  const DetectedObjects& found = detected_objects_ && !object_labels_.empty() ? *detected_objects_ : kNone;
+  return rigid_pieces(significance, object_labels_, found.strength, part_labels_, found.part_object,
+                      found.part_strength, options_.objects.min_saliency, m, tw, th, whole, droppable);
+}
+
 void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& preview) {
   const Image& px = photo_.pixels;
   switch (s) {
@@ -691,24 +707,15 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
     }
     case Stage::smoothing: independent_work(s, job)(); break;
     case Stage::plan: {
-      static constexpr Method kPlanMethod[] = {Method::scale, Method::crop, Method::seam, Method::multiop,
-                                               Method::multiop};
-      const Method m = kPlanMethod[static_cast<int>(method_)];
+      const Method m = plan_method();
       const Image& guide = needs(Stage::smoothing) ? *results_.smoothed : photo_f32_;
       Image flat;
       if (!results_.significance) {  // scale: significance plays no part
         flat = Image(px.width(), px.height(), 1, SampleType::f32);
       }
       const Image& significance = results_.significance ? *results_.significance : flat;
-      // Objects too large to keep rigid are still not cut by the crop (it may cut only scenery); it
-      // may leave out whole an object that is not salient rather than scale the photo to keep it.
       Image whole, droppable;
-      static const DetectedObjects kNone;
-      const DetectedObjects& found =
-          detected_objects_ && !object_labels_.empty() ? *detected_objects_ : kNone;
-      Image rigid = rigid_pieces(significance, object_labels_, found.strength, part_labels_,
-                                 found.part_object, found.part_strength, options_.objects.min_saliency, m,
-                                 target_width(), target_height(), whole, droppable);
+      Image rigid = plan_pieces(significance, m, target_width(), target_height(), whole, droppable);
       static const Image kNoTexture;
       const Image& texture = results_.tmask ? *results_.tmask : kNoTexture;
       results_.plan = std::make_shared<const OpPlan>(

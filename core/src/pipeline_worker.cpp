@@ -105,9 +105,14 @@ void PipelineWorker::loop(std::stop_token stop) {
       pipeline_->set_backend(job.backend);
       pipeline_->set_seed(job.seed);
       pipeline_->set_strokes(std::move(job.strokes));
-      pipeline_->run_until(job.last, control, preview);
-      done.kind = PipelineEvent::Kind::finished;
-      done.results = pipeline_->results();
+      if (job.sketch_max_side > 0) {
+        done.sketch = std::make_shared<const Image>(pipeline_->sketch(job.sketch_max_side, control));
+        done.kind = PipelineEvent::Kind::sketch;
+      } else {
+        pipeline_->run_until(job.last, control, preview);
+        done.kind = PipelineEvent::Kind::finished;
+        done.results = pipeline_->results();
+      }
     } catch (const Error& e) {
       done.kind =
           e.kind() == ErrorKind::cancelled ? PipelineEvent::Kind::cancelled : PipelineEvent::Kind::failed;

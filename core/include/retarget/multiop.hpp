@@ -59,6 +59,9 @@ struct MultiOpOptions {
   std::shared_ptr<const OpPlan> guide;
 };
 
+// Throws Error(usage) for a target outside 1..4x the source (width x height) on either axis.
+void check_target_size(int target_width, int target_height, int width, int height);
+
 // Plans a resize of `image` (with its 1-channel f32 `significance` of the same size; the image may
 // also be a reduced copy, as the structure smoothing of a large photo gives, upsampled where the
 // full-size plan needs its intensities) to

@@ -159,6 +159,12 @@ class Pipeline {
   // The same, stopping after stage `last` (e.g. Stage::significance for an analysis only).
   void run_until(Stage last, const JobControl& job, const PreviewSink& preview = {});
 
+  // A quick look at the current target while a size slider is dragged: the plan of the method
+  // (multi-operator for the synthesis) made and replayed on a copy of the photo whose longer side
+  // is at most max_side, from the analysis (computed first where invalid, and cached as a run
+  // caches it). The plan and the later stages' results stay as they were. Returns an image of the
+  // photo's sample type and channels: the target at the copy's scale. Throws as run() does.
+  Image sketch(int max_side, const JobControl& job);
   const PipelineResults& results() const { return results_; }
   const StageStats& stats(Stage s) const { return stats_[static_cast<int>(s)]; }
 
@@ -189,6 +195,17 @@ class Pipeline {
     std::string note;
   };
   std::future<MadeBackend> backend_pending_;
+  Method plan_method() const;  // the plan's method for the resize method: multiop for the synthesis
+  // The pieces the plan moves rigid (returned), keeps whole or may drop, for method m and a target.
+  Image plan_pieces(const Image& significance, Method m, int tw, int th, Image& whole,
+                    Image& droppable) const;
+  // The analysis at the sketch's size, kept while the results it was made from stand.
+  struct SketchInputs {
+    int width = 0, height = 0;
+    std::shared_ptr<const Image> from_significance, from_smoothed, from_tmask;
+    Image photo, photo_f32, guide, significance, texture;
+  };
+  SketchInputs sketch_inputs_;
   void start_backend();                  // begins making it, if nothing is made or being made
   void drop_pending_backend() noexcept;  // waits for a pending one and discards it
   SynthesisBackend& backend_instance();

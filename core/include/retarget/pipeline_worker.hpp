@@ -32,15 +32,19 @@ struct PipelineJob {
   // The job stops after this stage (run_until): Stage::significance is the editor's analysis-only
   // job after a brush stroke, so the T-mask and heat map update without starting a synthesis.
   Stage last = Stage::merge;
+  // Above 0: a sketch instead of a run (Pipeline::sketch at this size, for a size slider being
+  // dragged); its event is Kind::sketch and `last` plays no part.
+  int sketch_max_side = 0;
 };
 
 struct PipelineEvent {
-  enum class Kind { progress, preview, finished, failed, cancelled };
+  enum class Kind { progress, preview, sketch, finished, failed, cancelled };
   Kind kind = Kind::progress;
   std::uint64_t generation = 0;
   Progress progress;
   Preview preview;
-  PipelineResults results;  // finished: a snapshot
+  PipelineResults results;              // finished: a snapshot
+  std::shared_ptr<const Image> sketch;  // sketch: the job's sketch
   std::array<StageStats, kStageCount> stats{};
   std::string error;  // failed: the one-line message
 };
