@@ -275,6 +275,10 @@ int App::run() {
   if (args_.stats) {
     std::printf("stats: wall: %s\n", frames_.report().c_str());
     std::printf("stats: UI thread CPU: %s\n", cpu_frames_.report().c_str());
+    const FrameSummary sk = sketch_times_.all();
+    if (sk.frames > 0)
+      std::printf("stats: sketches: %zu, submission to arrival mean %.1f ms, p95 %.1f ms, max %.1f ms\n",
+                  sk.frames, sk.mean_ms, sk.p95_ms, sk.max_ms);
   }
   shutdown();
   return exit_code_;
@@ -310,7 +314,8 @@ bool App::wants_continuous_frames() const {
   if (canvas_.dragging() || ImGui::IsAnyMouseDown()) return true;
   if (args_.screenshot || args_.export_path) return true;
   const GlResources& g = *gl_;
-  for (const GlTexture* t : {&g.photo, &g.tmask, &g.heat, &g.initial, &g.preview, &g.result, &g.strokes})
+  for (const GlTexture* t :
+       {&g.photo, &g.tmask, &g.heat, &g.initial, &g.preview, &g.result, &g.sketch, &g.strokes})
     if (t->pending()) return true;
   return false;
 }
@@ -319,7 +324,10 @@ void App::frame() {
   const auto start = last_frame_start_ = std::chrono::steady_clock::now();
   const double cpu_start = thread_cpu_ms();
   poll_tasks();
-  if (engine_ && engine_->poll()) report_result();
+  if (engine_ && engine_->poll()) {
+    report_result();
+    note_sketch();
+  }
   rebuild_overlay_if_needed();
 
   ImGui_ImplOpenGL3_NewFrame();
@@ -341,6 +349,15 @@ void App::frame() {
   queue.swap(commands_);
   for (Command& c : queue) execute(c);
   autosave();
+  // A size drag is about the result: from a photo view it shows the result view.
+  if (editor_.size_dragging && !was_dragging_ && is_photo_view(editor_.view)) editor_.view = View::result;
+  was_dragging_ = editor_.size_dragging;
+  if (args_.stats && doc_ && !layout_printed_ && target_panel_.width_slider.w > 0) {
+    const Rect& r = target_panel_.width_slider;
+    std::printf("layout: width slider at %.0f %.0f, %.0f x %.0f\n", r.x, r.y, r.w, r.h);
+    std::fflush(stdout);
+    layout_printed_ = true;
+  }
   submit_if_needed();
   update_textures();
 
@@ -448,7 +465,10 @@ void App::draw_ui(const PanelContext& ctx) {
 
   ImGui::SetNextWindowPos(ImVec2(vp->WorkPos.x + vp->WorkSize.x - right_w, top));
   ImGui::SetNextWindowSize(ImVec2(right_w, height));
-  if (ImGui::Begin("Engine##right", nullptr, side | ImGuiWindowFlags_NoTitleBar)) {
+  // The scrollbar always takes its place: a panel whose widgets change width as the engine panel
+  // grows would move a size slider's value under a mouse held still.
+  if (ImGui::Begin("Engine##right", nullptr,
+                   side | ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_AlwaysVerticalScrollbar)) {
     if (ImGui::CollapsingHeader("Target and run", ImGuiTreeNodeFlags_DefaultOpen))
       target_panel_.draw(ctx, doc_ ? &*doc_ : nullptr, editor_, commands_);
     if (ImGui::CollapsingHeader("Engine", ImGuiTreeNodeFlags_DefaultOpen)) engine_panel_.draw(ctx);
@@ -481,6 +501,10 @@ void App::draw_ui(const PanelContext& ctx) {
       g.hint = busy ? "Analysing the photo..." : "No analysis yet";
     else if (!ctx.analysis_current)
       g.badge = busy ? "Updating..." : "Out of date";
+  } else if (!is_photo_view(editor_.view) && sketch_shown()) {
+    g.badge = editor_.size_dragging ? "Live sketch (multi-operator)"
+              : busy                ? "Sketch; the synthesis is running"
+                                    : "Sketch (multi-operator): press R for the synthesis";
   } else if (!is_photo_view(editor_.view)) {
     const bool have = editor_.view == View::initial ? ctx.has_initial
                       : editor_.view == View::live  ? ctx.has_preview || ctx.has_initial
@@ -941,11 +965,14 @@ std::string App::view_resolution() const {
               : "";
   const auto& r = engine_->state().results;
   const retarget::Image* shown = editor_.view == View::initial ? r.initial.get() : r.result.get();
-  const std::string result = !shown ? ""
-                             : s < 1.0
-                                 ? "preview " + size(shown->width(), shown->height()) + " (the export " +
-                                       size(doc_->target.width_px(), doc_->target.height_px()) + ")"
-                                 : "result " + size(shown->width(), shown->height());
+  const SketchState& sketch = engine_->sketch();
+  const std::string result =
+      sketch_shown() ? "sketch " + size(sketch.image->width(), sketch.image->height()) + " (the export " +
+                           size(sketch.key->target_width, sketch.key->target_height) + ")"
+      : !shown  ? ""
+      : s < 1.0 ? "preview " + size(shown->width(), shown->height()) + " (the export " +
+                      size(doc_->target.width_px(), doc_->target.height_px()) + ")"
+                : "result " + size(shown->width(), shown->height());
   switch (editor_.view) {
     case View::original: return photo;
     case View::tmask:
@@ -983,6 +1010,25 @@ bool App::result_current() const {
   return doc_ && engine_ && engine_->result_key() && *engine_->result_key() == doc_->job_key();
 }
 
+bool App::sketch_shown() const {
+  if (!doc_ || !engine_ || result_current()) return false;
+  const SketchState& s = engine_->sketch();
+  const JobKey key = doc_->job_key();
+  return s.image && s.key && s.key->strokes_id == key.strokes_id && s.key->method == key.method;
+}
+
+void App::note_sketch() {
+  const SketchState& s = engine_->sketch();
+  if (!s.image || s.image == seen_sketch_) return;
+  seen_sketch_ = s.image;
+  sketch_times_.record(s.ms, true);
+  if (args_.stats) {
+    std::printf("retarget-studio: sketch %dx%d of %dx%d in %.0f ms\n", s.image->width(), s.image->height(),
+                s.key->target_width, s.key->target_height, s.ms);
+    std::fflush(stdout);
+  }
+}
+
 void App::run_full() {
   if (!doc_ || !engine_) return;
   full_requested_ = true;
@@ -998,6 +1044,15 @@ void App::submit_if_needed() {
     params_changed_at_ = now;
   }
   const JobKey key = doc_->job_key();
+  // A size slider being dragged: a multi-operator sketch follows every change, one in flight at a
+  // time, and the run waits until the size has rested for 300 ms (or the slider is let go).
+  const bool resting = now - params_changed_at_ >= std::chrono::milliseconds(300);
+  if (editor_.size_dragging && !resting) {
+    const SketchState& sketch = engine_->sketch();
+    if (!sketch.running && !(sketch.key && *sketch.key == key))
+      engine_->submit_sketch(key, doc_->history.applied_copy(), kSketchMaxSide);
+    return;
+  }
   // Before the first Run only the analysis follows the edits (it is what the mask views show);
   // after it, with "re-run after edits" on, the whole result does.
   const retarget::Stage want =
@@ -1005,9 +1060,7 @@ void App::submit_if_needed() {
   const auto& sent = engine_->submitted_key();
   if (sent && *sent == key && engine_->submitted_last() >= want) return;  // asked for already (or cancelled)
   // A size being typed changes at every keystroke: wait until it settles. A stroke goes at once.
-  if (sent && !(*sent == key) && sent->same_analysis(key) &&
-      now - params_changed_at_ < std::chrono::milliseconds(300))
-    return;
+  if (sent && !(*sent == key) && sent->same_analysis(key) && !resting) return;
   engine_->submit(key, doc_->history.applied_copy(), want);
 }
 
@@ -1039,6 +1092,12 @@ std::string App::status_text() const {
   if (!engine_) return "No photo open";
   const EngineState& s = engine_->state();
   char buf[256];
+  if (editor_.size_dragging && sketch_shown()) {
+    const SketchState& sk = engine_->sketch();
+    std::snprintf(buf, sizeof buf, "Live sketch %dx%d in %.0f ms; the synthesis follows when the size rests",
+                  sk.image->width(), sk.image->height(), sk.ms);
+    return buf;
+  }
   switch (s.status) {
     case EngineStatus::running: {
       const char* what = s.last == retarget::Stage::significance ? "Analysing" : "Running";

@@ -101,6 +101,10 @@ class App {
   void run_full();
   bool analysis_current() const;
   bool result_current() const;
+  // The size slider's sketch stands in for the result: it matches the document's strokes and
+  // method, and no result of the current size is there yet.
+  bool sketch_shown() const;
+  void note_sketch();  // a new sketch arrived: --stats figures
   std::string status_text() const;
   std::string title_state() const;
 
@@ -132,6 +136,10 @@ class App {
   bool full_requested_ = false;  // Run was pressed for this document: keep the result current
   DocumentParams last_params_;
   std::chrono::steady_clock::time_point params_changed_at_{};
+  bool was_dragging_ = false;                           // a size slider was held last frame
+  std::shared_ptr<const retarget::Image> seen_sketch_;  // the last sketch counted
+  FrameStats sketch_times_;                             // submission to arrival, per sketch
+  bool layout_printed_ = false;                         // --stats: the width slider's place
 
   // Stroke overlay (built on a task from a copy of the strokes)
   struct Overlay {

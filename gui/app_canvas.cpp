@@ -86,6 +86,7 @@ void App::update_textures() {
     g.heat.set(s.results.significance);
     g.initial.set(s.results.initial);
     g.result.set(s.results.result);
+    g.sketch.set(engine_->sketch().image);
     // The last preview, or after a run the finest level's final estimate.
     g.preview.set(s.preview.image            ? s.preview.image
                   : s.results.levels.empty() ? nullptr
@@ -93,7 +94,7 @@ void App::update_textures() {
   }
   g.strokes.set(overlay_.image);
   // What the current view shows goes first; the streamed preview always, as it is small.
-  std::vector<GlTexture*> order = {&g.preview, &g.strokes, &g.photo};
+  std::vector<GlTexture*> order = {&g.sketch, &g.preview, &g.strokes, &g.photo};
   switch (editor_.view) {
     case View::tmask: order.push_back(&g.tmask); break;
     case View::saliency: order.push_back(&g.heat); break;
@@ -150,6 +151,16 @@ void App::draw_canvas(int fb_w, int fb_h) {
       f.split_x = compare.x + editor_.split * compare.w;
       break;
     }
+  }
+  // While a size slider moves (and until the result of the new size comes) its sketch stands in
+  // for every target-sized image, stretched to the size it sketches.
+  if (sketch_shown() && g.sketch.ready() && !is_photo_view(editor_.view)) {
+    const JobKey& k = *engine_->sketch().key;
+    const CanvasLayer sketch{&g.sketch, target_rect(k.target_width, k.target_height)};
+    if (editor_.view == View::split)
+      f.after = sketch;
+    else
+      f.image = sketch;
   }
   if (!f.strokes.texture) f.strokes.world = photo;
   if (canvas_info_.show_brush) {

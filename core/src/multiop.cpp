@@ -37,7 +37,9 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <exception>
 #include <map>
+#include <mutex>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
@@ -202,6 +204,28 @@ JobControl sub_job(const JobControl& job, double from, double to) {
       job.report({"plan", 0, p.iteration, 0.0, from + (to - from) * p.fraction});
     };
   return sub;
+}
+
+// The dominant colours of a search copy. The last one is kept and given again for the same copy:
+// the editor's size slider plans one photo at every frame of a drag, and the k-means would be a
+// quarter of such a plan. The copy is compared whole, so what comes back is what the k-means gives.
+detail::Palette palette_of(const Image& lab, int count, const JobControl& job) {
+  static std::mutex mutex;
+  static Image last_lab;
+  static int last_count = 0;
+  static detail::Palette last;
+  {
+    const std::lock_guard lock(mutex);
+    if (count == last_count && lab.width() == last_lab.width() && lab.height() == last_lab.height() &&
+        std::memcmp(lab.data(), last_lab.data(), lab.size_bytes()) == 0)
+      return last;
+  }
+  detail::Palette palette = detail::dominant_colours(lab, count, job);
+  const std::lock_guard lock(mutex);
+  last_lab = lab;
+  last_count = count;
+  last = palette;
+  return palette;
 }
 
 // --- The working copy -------------------------------------------------------------------------
@@ -386,19 +410,49 @@ AxisSearch search_axis(const Work& in, int target, const std::vector<GridPoint>&
     evaluated.push_back(e);
   }
 
-  AxisSearch result;
-  const double span = (to - from) / static_cast<double>(needed.size());
-  int group = 0;
+  // Each crop amount's seams are independent of the others': found in parallel, each with the
+  // job's stop token alone (progress is reported here, once all are found).
+  struct Group {
+    int crop = 0, most = 0, x0 = 0;
+    double kept = 0.0, window_scaled = 0.0;
+    std::vector<double> window_colours;
+    SeamRun run;
+  };
+  std::vector<Group> groups;
   for (const auto& [crop, most] : needed) {
-    job.check_cancel();
-    double kept = total;
-    const int x0 = crop > 0 ? best_window(in.sig, w - crop, kept, rules) : 0;
-    const Work window = in.cropped(x0, w - crop);
-    const double window_scaled = crop > 0 ? plain_mass(window.scaled) : total_scaled;
-    const std::vector<double> window_colours = detail::colour_histogram(window.labels, k);
-    const double g0 = from + span * group++;
-    SeamRun& run = result.runs[crop] =
-        run_seams(window, most, change > 0, k, opt.seams, sub_job(job, g0, g0 + span));
+    groups.emplace_back();
+    groups.back().crop = crop;
+    groups.back().most = most;
+  }
+  job.report({"plan", 0, 0, 0.0, from});
+  std::vector<std::exception_ptr> failed(groups.size());
+  const JobControl quiet{job.stop, {}};
+  cv::parallel_for_(cv::Range(0, static_cast<int>(groups.size())), [&](const cv::Range& r) {
+    for (int i = r.start; i < r.end; ++i) {
+      Group& g = groups[static_cast<std::size_t>(i)];
+      try {
+        quiet.check_cancel();
+        g.kept = total;
+        g.x0 = g.crop > 0 ? best_window(in.sig, w - g.crop, g.kept, rules) : 0;
+        const Work window = in.cropped(g.x0, w - g.crop);
+        g.window_scaled = g.crop > 0 ? plain_mass(window.scaled) : total_scaled;
+        g.window_colours = detail::colour_histogram(window.labels, k);
+        g.run = run_seams(window, g.most, change > 0, k, opt.seams, quiet);
+      } catch (...) {
+        failed[static_cast<std::size_t>(i)] = std::current_exception();
+      }
+    }
+  });
+  for (const std::exception_ptr& e : failed)
+    if (e) std::rethrow_exception(e);
+  job.report({"plan", 0, 0, 0.0, to});
+
+  AxisSearch result;
+  for (Group& g : groups) {
+    const int crop = g.crop, most = g.most, x0 = g.x0;
+    const double kept = g.kept, window_scaled = g.window_scaled;
+    const std::vector<double>& window_colours = g.window_colours;
+    SeamRun& run = result.runs[crop] = std::move(g.run);
 
     // Walk the seams once, taking the running sums at every count a point asks for.
     struct Sums {
@@ -880,7 +934,7 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
     }
   }
   const Image lab = detail::to_lab(source.rgb);
-  ctx.palette = detail::dominant_colours(lab, options.dominant_colours, job);
+  ctx.palette = palette_of(lab, options.dominant_colours, job);
   source.labels = detail::palette_labels(lab, ctx.palette);
   ctx.source_colours = detail::colour_histogram(source.labels, ctx.palette.size());
   const auto small_target = [](int t, int s, int ss) {

@@ -568,13 +568,13 @@ Method Pipeline::plan_method() const {
   return kPlanMethod[static_cast<int>(method_)];
 }
 
-Image Pipeline::plan_pieces(const Image& significance, Method m, int tw, int th, Image& whole,
-                            Image& droppable) const {
+Image Pipeline::plan_pieces(const Image& significance, const Image& object_labels, const Image& part_labels,
+                            Method m, int tw, int th, Image& whole, Image& droppable) const {
   // Objects too large to keep rigid are still not cut by the crop (it may cut only scenery); it
   // may leave out whole an object that is not salient rather than scale the photo to keep it.
   static const DetectedObjects kNone;
   const DetectedObjects& found = detected_objects_ && !object_labels_.empty() ? *detected_objects_ : kNone;
-  return rigid_pieces(significance, object_labels_, found.strength, part_labels_, found.part_object,
+  return rigid_pieces(significance, object_labels, found.strength, part_labels, found.part_object,
                       found.part_strength, options_.objects.min_saliency, m, tw, th, whole, droppable);
 }
 
@@ -715,7 +715,8 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       }
       const Image& significance = results_.significance ? *results_.significance : flat;
       Image whole, droppable;
-      Image rigid = plan_pieces(significance, m, target_width(), target_height(), whole, droppable);
+      Image rigid = plan_pieces(significance, object_labels_, part_labels_, m, target_width(),
+                                target_height(), whole, droppable);
       static const Image kNoTexture;
       const Image& texture = results_.tmask ? *results_.tmask : kNoTexture;
       results_.plan = std::make_shared<const OpPlan>(

@@ -25,6 +25,19 @@ Image any_reduced(const Image& mask, int w, int h) {
   return detail::to_image(out != 0);
 }
 
+Image binary_of(const cv::Mat& mask) {
+  return detail::to_image(mask);
+}
+
+// Labels (u16) reduced by taking the nearest: an object smaller than a reduced pixel may vanish,
+// as it would from the sketch anyway.
+Image nearest_resized(const Image& labels, int w, int h) {
+  if (labels.empty() || (labels.width() == w && labels.height() == h)) return labels;
+  cv::Mat out;
+  cv::resize(detail::as_mat(labels), out, cv::Size(w, h), 0, 0, cv::INTER_NEAREST);
+  return detail::to_image(out);
+}
+
 // Half or more set: the T-region only weighs what scaling distorts.
 Image majority_reduced(const Image& mask, int w, int h) {
   if (mask.empty()) return mask;
@@ -53,11 +66,18 @@ Image Pipeline::sketch(int max_side, const JobControl& job) {
       in.from_smoothed != guide_source || in.from_tmask != results_.tmask) {
     in = {};
     in.photo = area_resized(px, sw, sh);
-    in.photo_f32 = area_resized(photo_f32_, sw, sh);
-    in.guide = guide_source ? area_resized(*guide_source, sw, sh) : in.photo_f32;
-    in.significance = results_.significance ? area_resized(*results_.significance, sw, sh)
-                                            : Image(sw, sh, 1, SampleType::f32);
+    in.guide = guide_source ? area_resized(*guide_source, sw, sh) : area_resized(photo_f32_, sw, sh);
+    if (results_.significance) {
+      // Averaged, but protected (1) wherever any pixel it covers is.
+      in.significance = area_resized(*results_.significance, sw, sh);
+      const Image protect = any_reduced(binary_of(detail::as_mat(*results_.significance) >= 1.0f), sw, sh);
+      detail::as_mat(in.significance).setTo(1.0f, detail::as_mat(protect));
+    } else {
+      in.significance = Image(sw, sh, 1, SampleType::f32);
+    }
     in.texture = results_.tmask ? majority_reduced(*results_.tmask, sw, sh) : Image();
+    in.object_labels = nearest_resized(object_labels_, sw, sh);
+    in.part_labels = nearest_resized(part_labels_, sw, sh);
     in.width = sw;
     in.height = sh;
     in.from_significance = results_.significance;
@@ -66,20 +86,19 @@ Image Pipeline::sketch(int max_side, const JobControl& job) {
   }
   job.check_cancel();
 
-  // What the plan keeps whole depends on the target: found at the photo's size, then reduced.
-  const int tw = target_width(), th = target_height();
-  Image whole, droppable;
-  const Image flat = results_.significance ? Image() : Image(w, h, 1, SampleType::f32);
-  const Image rigid = any_reduced(
-      plan_pieces(results_.significance ? *results_.significance : flat, m, tw, th, whole, droppable), sw,
-      sh);
-  whole = any_reduced(whole, sw, sh);
-  droppable = majority_reduced(droppable, sw, sh);
+  // What the plan keeps whole depends on the target.
   const auto reduced = [](int t, int s, int ss) {
     return std::clamp(static_cast<int>(std::lround(static_cast<double>(t) * ss / s)), 1, 4 * ss);
   };
-  const OpPlan plan = plan_retarget(in.guide, in.significance, rigid, whole, droppable, in.texture,
-                                    reduced(tw, w, sw), reduced(th, h, sh), m, options_.multiop, job);
+  const int stw = reduced(target_width(), w, sw), sth = reduced(target_height(), h, sh);
+  Image whole, droppable;
+  const Image rigid =
+      plan_pieces(in.significance, in.object_labels, in.part_labels, m, stw, sth, whole, droppable);
+  // Its seams follow those of the plan's search copy (corridors, SeamOptions::exact_max_side).
+  MultiOpOptions options = options_.multiop;
+  options.seams.exact_max_side = options.search_max_side;
+  const OpPlan plan = plan_retarget(in.guide, in.significance, rigid, whole, droppable, in.texture, stw, sth,
+                                    m, options, job);
   return apply_plan(plan, in.photo, Resample::linear);
 }
 

@@ -40,6 +40,7 @@ struct EditorState {
   float overlay_opacity = 0.55f;  // T-mask tint and heat map over the photo
   bool show_strokes = true;       // tint the painted strokes over the photo views
   bool live_update = true;        // after the first Run, edits and new sizes re-run the result
+  bool size_dragging = false;     // a size slider is held (the Target panel sets it every frame)
   float split = 0.5f;             // before/after divider, fraction of the compared width
   ViewTransform transform;
   bool fit_pending = true;  // fit on the next frame (new photo, new view geometry, F)

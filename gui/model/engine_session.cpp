@@ -28,7 +28,7 @@ EngineSession::~EngineSession() {
   if (worker_) worker_->cancel();
 }
 
-std::uint64_t EngineSession::submit(const JobKey& key, std::vector<retarget::Stroke> strokes, Stage last) {
+retarget::PipelineJob EngineSession::job_for(const JobKey& key, std::vector<retarget::Stroke> strokes) {
   retarget::PipelineJob job;
   job.generation = ++state_.generation;
   job.target_width = to_proxy(key.target_width, scale_);
@@ -37,7 +37,13 @@ std::uint64_t EngineSession::submit(const JobKey& key, std::vector<retarget::Str
   job.backend = key.backend;
   job.seed = key.seed;
   job.strokes = to_proxy(std::move(strokes), scale_);
+  return job;
+}
+
+std::uint64_t EngineSession::submit(const JobKey& key, std::vector<retarget::Stroke> strokes, Stage last) {
+  retarget::PipelineJob job = job_for(key, std::move(strokes));
   job.last = last;
+  sketch_.running = false;  // a sketch it replaces is cancelled
   state_.status = EngineStatus::running;
   state_.last = last;
   state_.progress = {};
@@ -51,9 +57,23 @@ std::uint64_t EngineSession::submit(const JobKey& key, std::vector<retarget::Str
   return state_.generation;
 }
 
+void EngineSession::submit_sketch(const JobKey& key, std::vector<retarget::Stroke> strokes, int max_side) {
+  retarget::PipelineJob job = job_for(key, std::move(strokes));
+  job.sketch_max_side = max_side;
+  if (state_.status == EngineStatus::running) {
+    state_.status = EngineStatus::idle;
+    submitted_key_.reset();
+  }
+  sketch_.running = true;
+  sketch_submitted_ = key;
+  sketch_started_ = std::chrono::steady_clock::now();
+  worker_->submit(std::move(job));
+}
+
 void EngineSession::cancel() {
   worker_->cancel();
   if (state_.status == EngineStatus::running) state_.status = EngineStatus::cancelled;
+  sketch_.running = false;
 }
 
 bool EngineSession::poll() {
@@ -64,7 +84,10 @@ bool EngineSession::poll() {
       ++state_.dropped_events;  // a job we replaced or cancelled: its news is no longer true
       continue;
     }
-    take(e);
+    if (sketch_.running)
+      take_sketch(e);
+    else
+      take(e);
     changed = true;
   }
   if (state_.status == EngineStatus::running) {
@@ -72,6 +95,20 @@ bool EngineSession::poll() {
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started_).count();
   }
   return changed;
+}
+
+void EngineSession::take_sketch(PipelineEvent& e) {
+  if (e.kind == PipelineEvent::Kind::progress || e.kind == PipelineEvent::Kind::preview) return;
+  sketch_.running = false;
+  sketch_.ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sketch_started_).count();
+  if (e.kind == PipelineEvent::Kind::sketch) {
+    sketch_.image = std::move(e.sketch);
+    sketch_.key = sketch_submitted_;
+    sketch_.error.clear();
+  } else if (e.kind == PipelineEvent::Kind::failed) {
+    sketch_.error = std::move(e.error);
+  }
 }
 
 void EngineSession::take(PipelineEvent& e) {
@@ -101,7 +138,10 @@ void EngineSession::take(PipelineEvent& e) {
       if (valid(Stage::significance) || submitted_key_->method == retarget::ResizeMethod::scale)
         analysis_key_ = submitted_key_;
       const bool needs_synthesis = submitted_key_->method == retarget::ResizeMethod::synthesis;
-      if (valid(Stage::replay) && (!needs_synthesis || valid(Stage::merge))) result_key_ = submitted_key_;
+      if (valid(Stage::replay) && (!needs_synthesis || valid(Stage::merge))) {
+        result_key_ = submitted_key_;
+        sketch_.image.reset();  // a result supersedes the size slider's sketch
+      }
       break;
     }
     case PipelineEvent::Kind::failed:
@@ -113,6 +153,7 @@ void EngineSession::take(PipelineEvent& e) {
       state_.status = EngineStatus::cancelled;
       state_.stats = e.stats;
       break;
+    case PipelineEvent::Kind::sketch: break;  // only a sketch job sends one (take_sketch)
   }
   if (e.kind != PipelineEvent::Kind::progress && e.kind != PipelineEvent::Kind::preview)
     state_.elapsed_ms =

@@ -55,6 +55,16 @@ struct EngineState {
   std::uint64_t dropped_events = 0;                                 // events of stale generations, dropped
 };
 
+// The multi-operator sketch shown while a size slider is dragged (Pipeline::sketch): one job in
+// flight at a time, so each arrives in the time of one sketch however fast the slider moves.
+struct SketchState {
+  std::shared_ptr<const retarget::Image> image;  // the latest (null before the first)
+  std::optional<JobKey> key;                     // what it shows
+  bool running = false;                          // a sketch job is in flight
+  double ms = 0;                                 // the latest one's time from submission to arrival
+  std::string error;                             // the latest one failed: why (the image stays)
+};
+
 class EngineSession {
  public:
   // `scale`: the worker's photo is a proxy of the document's at this scale (proxy.hpp); jobs are
@@ -67,6 +77,9 @@ class EngineSession {
   // Cancels whatever runs and starts this job; from now on only its events are taken.
   std::uint64_t submit(const JobKey& key, std::vector<retarget::Stroke> strokes,
                        retarget::Stage last = retarget::Stage::merge);
+  // A sketch job (Pipeline::sketch at max_side) in place of whatever runs: a run it replaces is
+  // cancelled and counts as never asked for.
+  void submit_sketch(const JobKey& key, std::vector<retarget::Stroke> strokes, int max_side);
   void cancel();
   // Drains the worker's queue (call once per frame). Returns true when the state changed.
   bool poll();
@@ -74,6 +87,7 @@ class EngineSession {
   double scale() const { return scale_; }  // proxy pixels per photo pixel; 1 without a proxy
 
   const EngineState& state() const { return state_; }
+  const SketchState& sketch() const { return sketch_; }
   // The key and last stage of the latest submitted job (nullopt before the first).
   const std::optional<JobKey>& submitted_key() const { return submitted_key_; }
   retarget::Stage submitted_last() const { return state_.last; }
@@ -85,10 +99,16 @@ class EngineSession {
 
  private:
   void take(retarget::PipelineEvent& e);
+  void take_sketch(retarget::PipelineEvent& e);
 
   std::unique_ptr<retarget::PipelineWorker> worker_;
   double scale_ = 1.0;
+  retarget::PipelineJob job_for(const JobKey& key, std::vector<retarget::Stroke> strokes);
+
   EngineState state_;
+  SketchState sketch_;
+  std::optional<JobKey> sketch_submitted_;
+  std::chrono::steady_clock::time_point sketch_started_{};
   std::optional<JobKey> submitted_key_, analysis_key_, result_key_;
   std::chrono::steady_clock::time_point started_{};
 };

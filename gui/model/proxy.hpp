@@ -15,6 +15,11 @@ namespace studio {
 // detection cached; 2.8-3.0 s for the whole pipeline at 1280x853, 3.6 s at 1600x1067).
 inline constexpr int kProxyMaxSide = 1280;
 
+// A size slider's sketch (Pipeline::sketch) of the proxy: on a 2-core machine 26 ms a frame of a
+// drag at 480 px, 35 ms at 640 px, 112 ms at the proxy's 1280 (build/tests/bench/bench_sketch),
+// which leaves room for the display's own work within a frame budget of 100 ms.
+inline constexpr int kSketchMaxSide = 480;
+
 // Proxy pixels per photo pixel: 1 for a photo whose longer side is at most max_side.
 double proxy_scale(int width, int height, int max_side = kProxyMaxSide);
 

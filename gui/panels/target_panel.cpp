@@ -31,6 +31,20 @@ void TargetPanel::draw(const PanelContext& ctx, Document* doc, EditorState& edit
     if (ImGui::InputDouble("Height %", &h, 1.0, 10.0, "%.2f")) t.set_height_percent(h);
   }
   ImGui::PopItemWidth();
+  // Live size: while a slider is held the result view follows as a multi-operator sketch, and the
+  // synthesis runs once the size rests. Ctrl+click types a value; the fields above take 1..400%.
+  ImGui::PushItemWidth(-1);
+  float wp = static_cast<float>(t.width_percent()), hp = static_cast<float>(t.height_percent());
+  if (ImGui::SliderFloat("##width_slider", &wp, 10.0f, 200.0f, "width %.0f%%")) t.set_width_percent(wp);
+  bool dragging = ImGui::IsItemActive();
+  width_slider = {ImGui::GetItemRectMin().x, ImGui::GetItemRectMin().y, ImGui::GetItemRectSize().x,
+                  ImGui::GetItemRectSize().y};
+  if (ImGui::IsItemHovered()) ImGui::SetTooltip("Drag: the result follows live; Ctrl+click to type");
+  if (ImGui::SliderFloat("##height_slider", &hp, 10.0f, 200.0f, "height %.0f%%")) t.set_height_percent(hp);
+  dragging |= ImGui::IsItemActive();
+  if (ImGui::IsItemHovered()) ImGui::SetTooltip("Drag: the result follows live; Ctrl+click to type");
+  ImGui::PopItemWidth();
+  editor.size_dragging = doc && dragging;
   if (doc)
     ImGui::TextDisabled("%s; source %d x %d", t.describe().c_str(), t.source_width(), t.source_height());
 

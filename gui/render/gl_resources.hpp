@@ -15,6 +15,7 @@ struct GlResources {
   GlTexture initial;  // multi-operator result, target size
   GlTexture preview;  // the synthesis's current level (replaced every iteration)
   GlTexture result;   // final result, target size
+  GlTexture sketch;   // a size slider's multi-operator sketch, reduced (drawn at the target's size)
   GlTexture strokes;  // painted strokes, RGBA coverage (see stroke_overlay.hpp)
 };
 

@@ -214,3 +214,40 @@ TEST(EngineSession, TwoHundredJobsHoldMemoryFlat) {
   EXPECT_GT(cancelled, 10);
   EXPECT_LT(resident_mib() - after_warmup, 24.0) << "resident memory grew over 180 jobs";
 }
+
+TEST(EngineSession, ASketchStandsInForTheRunItReplacesUntilAResultComes) {
+  const retarget::Photo photo = small_sample();  // 125 x 70
+  EngineSession s(std::make_unique<retarget::PipelineWorker>(photo));
+  const int h = photo.pixels.height();
+  const JobKey first{100, h, retarget::ResizeMethod::synthesis, retarget::BackendChoice::cpu, 0};
+  const JobKey dragged{80, h, retarget::ResizeMethod::synthesis, retarget::BackendChoice::cpu, 0};
+
+  s.submit(first, {});
+  s.submit_sketch(dragged, {}, 40);
+  // The run it replaced is gone: nothing runs, nothing counts as asked for.
+  EXPECT_FALSE(s.busy());
+  EXPECT_FALSE(s.submitted_key());
+  EXPECT_TRUE(s.sketch().running);
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (s.sketch().running && std::chrono::steady_clock::now() < end) {
+    s.poll();
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_FALSE(s.sketch().running);
+  ASSERT_TRUE(s.sketch().image) << s.sketch().error;
+  ASSERT_TRUE(s.sketch().key);
+  EXPECT_EQ(*s.sketch().key, dragged);
+  EXPECT_EQ(s.sketch().image->width(), 26);  // 80 of 125 at 40 px on the longer side
+  EXPECT_EQ(s.sketch().image->height(), 22);
+  EXPECT_GT(s.sketch().ms, 0.0);
+  EXPECT_FALSE(s.result_key());  // the first run never finished
+
+  // The run of the dragged size: its result supersedes the sketch.
+  s.submit(dragged, {});
+  wait_idle(s);
+  ASSERT_TRUE(s.result_key());
+  EXPECT_EQ(*s.result_key(), dragged);
+  EXPECT_FALSE(s.sketch().image);
+  ASSERT_TRUE(s.state().results.result);
+  EXPECT_EQ(s.state().results.result->width(), 80);
+}

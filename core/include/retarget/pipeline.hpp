@@ -196,14 +196,15 @@ class Pipeline {
   };
   std::future<MadeBackend> backend_pending_;
   Method plan_method() const;  // the plan's method for the resize method: multiop for the synthesis
-  // The pieces the plan moves rigid (returned), keeps whole or may drop, for method m and a target.
-  Image plan_pieces(const Image& significance, Method m, int tw, int th, Image& whole,
-                    Image& droppable) const;
+  // The pieces the plan moves rigid (returned), keeps whole or may drop, for method m and a target,
+  // from the significance and the object labels (this run's, or a sketch's reduced copies).
+  Image plan_pieces(const Image& significance, const Image& object_labels, const Image& part_labels, Method m,
+                    int tw, int th, Image& whole, Image& droppable) const;
   // The analysis at the sketch's size, kept while the results it was made from stand.
   struct SketchInputs {
     int width = 0, height = 0;
     std::shared_ptr<const Image> from_significance, from_smoothed, from_tmask;
-    Image photo, photo_f32, guide, significance, texture;
+    Image photo, guide, significance, texture, object_labels, part_labels;
   };
   SketchInputs sketch_inputs_;
   void start_backend();                  // begins making it, if nothing is made or being made
