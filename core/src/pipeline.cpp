@@ -653,16 +653,19 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
           detail::ObjectParts parts;
           add_distinct_objects(distinctness_, options_, labels, found.strength, parts);
           add_thin_structures(small_photo, base_tmask, options_, labels, found.strength, parts);
-          found.labels = resized(labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
-          if (!parts.labels.empty())
-            found.part_labels = resized(parts.labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
+          found.labels = std::move(labels);
+          found.part_labels = std::move(parts.labels);
           found.part_object = std::move(parts.object);
           found.part_strength = std::move(parts.strength);
           detected_objects_ = std::move(found);
         }
         if (options_.keep_objects) {
-          object_labels_ = detected_objects_->labels;
-          part_labels_ = detected_objects_->part_labels;
+          object_labels_ =
+              resized(detected_objects_->labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
+          part_labels_ =
+              detected_objects_->part_labels.empty()
+                  ? Image()
+                  : resized(detected_objects_->part_labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
         }
       }
       // Protect wins over discard where both masks are set, as in corrections.hpp: a removed

@@ -128,10 +128,17 @@ class CpuBackend final : public SynthesisBackend {
   Match search(const Query& qc, std::size_t site, Scratch& sc, const JobControl& job) const;
   float residual(const float* rows, std::size_t row_stride) const;
   void prepare_tables(const SearchRequest& rq, const JobControl& job);
+  // Fills the RGBX tiles in `mark` (one byte per tile, set = wanted) that are not filled yet.
+  void fill_rgbx(std::vector<std::uint8_t>& mark, const JobControl& job);
+  // Marks the RGBX tiles a patch centred in tile (tx, ty) reads: the tile and its neighbours.
+  void mark_around(int tx, int ty, std::vector<std::uint8_t>& mark) const;
 
   int threads_;
   int ew_ = 0, eh_ = 0, patch_ = 0, r_ = 0;
-  Buffer<float> ex4_;           // exemplar as RGBX (X = 0): one 4-lane vector per pixel
+  ImageView colour_;   // the level's exemplar (valid until the next begin_level)
+  Buffer<float> ex4_;  // exemplar as RGBX (X = 0): one 4-lane vector per pixel, filled
+                       // per tile of kTile x kTile pixels when first read (rgbx_ready_)
+  std::vector<std::uint8_t> rgbx_ready_;
   Buffer<std::uint8_t> valid_;  // candidate centres
   std::vector<float> xs_, ys_;  // normalized coordinate of each exemplar column / row
   int dims_ = 0;                // principal components in use (0 for tiny exemplars)
@@ -203,7 +210,14 @@ void CpuBackend::begin_level(const ExemplarLevel& ex, const JobControl& job) {
   patch_ = ex.patch_size;
   r_ = patch_ / 2;
   const std::size_t npix = static_cast<std::size_t>(ew_) * eh_;
-  float* ex4 = ex4_.reserve(npix * 4);
+  colour_ = ex.colour;
+  // The RGBX copy starts untouched, as the tables below: a refinement level's windows and the
+  // merge's band read a small part of a large exemplar (the whole copy is 384 MB at 24 MP).
+  ex4_.release();
+  ex4_.reserve(npix * 4);
+  tiles_x_ = (ew_ + kTile - 1) / kTile;
+  tiles_y_ = (eh_ + kTile - 1) / kTile;
+  rgbx_ready_.assign(static_cast<std::size_t>(tiles_x_) * tiles_y_, 0);
   std::uint8_t* valid = valid_.reserve(npix);
   std::vector<float> row_max(static_cast<std::size_t>(eh_), 0.0f);
   detail::parallel_chunks(eh_, 8, threads_, job, [&](int y0, int y1) {
@@ -212,13 +226,8 @@ void CpuBackend::begin_level(const ExemplarLevel& ex, const JobControl& job) {
       const std::uint8_t* m = view_row<std::uint8_t>(ex.candidates, y);
       float largest = 1.0f;
       for (int x = 0; x < ew_; ++x) {
-        const std::size_t i = static_cast<std::size_t>(y) * ew_ + x;
-        for (int k = 0; k < 3; ++k) {
-          ex4[4 * i + k] = s[3 * x + k];
-          largest = std::max(largest, std::abs(s[3 * x + k]));
-        }
-        ex4[4 * i + 3] = 0.0f;
-        valid[i] = m[x] != 0;
+        for (int k = 0; k < 3; ++k) largest = std::max(largest, std::abs(s[3 * x + k]));
+        valid[static_cast<std::size_t>(y) * ew_ + x] = m[x] != 0;
       }
       row_max[static_cast<std::size_t>(y)] = largest;
     }
@@ -241,8 +250,10 @@ void CpuBackend::begin_level(const ExemplarLevel& ex, const JobControl& job) {
   const int samples = sw * sh;
   dims_ = std::min(kDims, samples - 1);
   basis_.clear();
-  if (dims_ <= 0) {
+  if (dims_ <= 0) {  // a tiny exemplar: no tables, the whole copy at once
     dims_ = 0;
+    std::vector<std::uint8_t> all(rgbx_ready_.size(), 1);
+    fill_rgbx(all, job);
     ready_ = true;
     return;
   }
@@ -253,8 +264,7 @@ void CpuBackend::begin_level(const ExemplarLevel& ex, const JobControl& job) {
       const int cx = r_ + sx * step, cy = r_ + sy * step;
       for (int dy = -r_; dy <= r_; ++dy)
         for (int dx = -r_; dx <= r_; ++dx)
-          for (int k = 0; k < 3; ++k)
-            *row++ = ex4[4 * (static_cast<std::size_t>(cy + dy) * ew_ + cx + dx) + k];
+          for (int k = 0; k < 3; ++k) *row++ = view_row<float>(ex.colour, cy + dy)[3 * (cx + dx) + k];
     }
   for (int i = 0; i < samples; ++i)
     for (int k = 0; k < d3; ++k) mean[k] += data[static_cast<std::size_t>(i) * d3 + k] / samples;
@@ -336,10 +346,37 @@ void CpuBackend::begin_level(const ExemplarLevel& ex, const JobControl& job) {
   residual_.release();
   proj_.reserve(static_cast<std::size_t>(dims_) * npix);
   residual_.reserve(npix);
-  tiles_x_ = (ew_ + kTile - 1) / kTile;
-  tiles_y_ = (eh_ + kTile - 1) / kTile;
   tile_ready_.assign(static_cast<std::size_t>(tiles_x_) * tiles_y_, 0);
   ready_ = true;
+}
+
+void CpuBackend::mark_around(int tx, int ty, std::vector<std::uint8_t>& mark) const {
+  // A patch reaches r_ < kTile pixels beyond its centre's tile.
+  for (int y = std::max(0, ty - 1); y <= std::min(tiles_y_ - 1, ty + 1); ++y)
+    for (int x = std::max(0, tx - 1); x <= std::min(tiles_x_ - 1, tx + 1); ++x)
+      mark[static_cast<std::size_t>(y) * tiles_x_ + x] = 1;
+}
+
+void CpuBackend::fill_rgbx(std::vector<std::uint8_t>& mark, const JobControl& job) {
+  std::vector<int> todo;
+  for (std::size_t t = 0; t < mark.size(); ++t)
+    if (mark[t] && !rgbx_ready_[t]) todo.push_back(static_cast<int>(t));
+  float* ex4 = ex4_.data();
+  detail::parallel_chunks(static_cast<int>(todo.size()), 4, threads_, job, [&](int t0, int t1) {
+    for (int t = t0; t < t1; ++t) {
+      const int x0 = todo[t] % tiles_x_ * kTile, y0 = todo[t] / tiles_x_ * kTile;
+      const int x1 = std::min(ew_, x0 + kTile), y1 = std::min(eh_, y0 + kTile);
+      for (int y = y0; y < y1; ++y) {
+        const float* s = view_row<float>(colour_, y);
+        float* d = ex4 + 4 * (static_cast<std::size_t>(y) * ew_);
+        for (int x = x0; x < x1; ++x) {
+          for (int k = 0; k < 3; ++k) d[4 * x + k] = s[3 * x + k];
+          d[4 * x + 3] = 0.0f;
+        }
+      }
+      rgbx_ready_[static_cast<std::size_t>(todo[t])] = 1;  // one thread per tile: a byte of its own
+    }
+  });
 }
 
 void CpuBackend::prepare_tables(const SearchRequest& rq, const JobControl& job) {
@@ -365,6 +402,11 @@ void CpuBackend::prepare_tables(const SearchRequest& rq, const JobControl& job) 
       if (x < tx && y < ty && v > 0 && !tile_ready_[static_cast<std::size_t>(y) * tx + x])
         todo.push_back(y * tx + x);
     }
+  // The RGBX pixels the new tables and every candidate of the windows read (a window's tiles
+  // all get tables, so all are marked here the first time).
+  std::vector<std::uint8_t> rgbx(rgbx_ready_.size(), 0);
+  for (int t : todo) mark_around(t % tx, t / tx, rgbx);
+  fill_rgbx(rgbx, job);
   const std::size_t npix = static_cast<std::size_t>(ew_) * eh_;
   const float* ex4 = ex4_.data();
   float* proj = proj_.data();
@@ -597,6 +639,10 @@ void CpuBackend::vote(const VoteRequest& rq, const JobControl& job) {
         throw Error(ErrorKind::usage, "cpu synthesis backend: site grid cell (" + std::to_string(gx) + ", " +
                                           std::to_string(gy) + ") names the wrong site");
     }
+  // Matches the search did not make (a level's seeds) may point where nothing was read yet.
+  std::vector<std::uint8_t> rgbx(rgbx_ready_.size(), 0);
+  for (const Match& m : rq.matches) mark_around(m.index % ew_ / kTile, m.index / ew_ / kTile, rgbx);
+  fill_rgbx(rgbx, job);
   const int w = rq.output.width, sp = rq.spacing, r = r_;
   detail::parallel_chunks(rq.output.height, 8, threads_, job, [&](int y0, int y1) {
     for (int y = y0; y < y1; ++y) {

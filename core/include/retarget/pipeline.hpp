@@ -220,9 +220,11 @@ class Pipeline {
   // change. `parts` are objects a later detector found on an earlier one (a ball on a saucer),
   // kept when the object they lie on is too large to keep.
   struct DetectedObjects {
-    Image labels;                 // u16, photo-sized: 0 = none, k = the k-th object
+    // At the analysis resolution (a 24 MP photo's labels would take 48 MB each); the run's
+    // object_labels_ and part_labels_ are them at the photo's size.
+    Image labels;                 // u16: 0 = none, k = the k-th object
     std::vector<float> strength;  // per object: orders them for the plan
-    Image part_labels;            // u16, photo-sized
+    Image part_labels;            // u16
     std::vector<int> part_object;
     std::vector<float> part_strength;
   };

@@ -251,7 +251,8 @@ class SynthesisBackend {
  public:
   virtual ~SynthesisBackend() = default;
   virtual const char* name() const = 0;
-  // Prepares a level; the views need to live only during the call.
+  // Prepares a level; the views must stay valid until the next begin_level (the CPU backend reads
+  // the exemplar where the level's searches reach it).
   virtual void begin_level(const ExemplarLevel& exemplar, const JobControl& job) = 0;
   // Exact nearest neighbours; `matches` has one entry per site.
   virtual void nearest_neighbours(const SearchRequest& request, std::span<Match> matches,
