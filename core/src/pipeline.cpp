@@ -358,22 +358,6 @@ BackendChoice parse_backend(const std::string& name) {
   throw Error(ErrorKind::usage, "backend \"" + name + "\" is not one of auto, cpu, cuda");
 }
 
-namespace {
-// Lends an image to a stage's input for the stage's duration and takes it back, also when the
-// stage throws: the inputs own their images, and a copy of a 24 MP photo costs 288 MB.
-class Lend {
- public:
-  Lend(Image& owner, Image& borrower) : owner_(owner), borrower_(borrower) { borrower_ = std::move(owner_); }
-  ~Lend() { owner_ = std::move(borrower_); }
-  Lend(const Lend&) = delete;
-  Lend& operator=(const Lend&) = delete;
-
- private:
-  Image& owner_;
-  Image& borrower_;
-};
-}  // namespace
-
 BackendFactory cpu_only_backends() {
   return [](BackendChoice choice, std::string& note) -> std::unique_ptr<SynthesisBackend> {
     if (choice == BackendChoice::cuda)
@@ -386,7 +370,7 @@ BackendFactory cpu_only_backends() {
 Pipeline::Pipeline(Photo photo, BackendFactory backends)
     : photo_(std::move(photo)), backends_(std::move(backends)) {
   if (photo_.pixels.empty()) throw Error(ErrorKind::usage, "the pipeline needs a photo");
-  photo_f32_ = convert(photo_.pixels, SampleType::f32);
+  photo_f32_ = share(convert(photo_.pixels, SampleType::f32));
 }
 
 int Pipeline::target_width() const {
@@ -553,7 +537,7 @@ void Pipeline::run_until(Stage last, const JobControl& job, const PreviewSink& p
 std::function<void()> Pipeline::independent_work(Stage s, const JobControl& job) {
   switch (s) {
     case Stage::smoothing: {
-      auto smoothed = share(smooth_structure(photo_f32_, options_.smoothing, job));
+      auto smoothed = share(smooth_structure(*photo_f32_, options_.smoothing, job));
       return [this, smoothed = std::move(smoothed)] { results_.smoothed = smoothed; };
     }
     default:
@@ -582,7 +566,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
   const Image& px = photo_.pixels;
   switch (s) {
     case Stage::texture: {
-      texture_ = detect_texture(photo_f32_, options_.texture, job);
+      texture_ = detect_texture(*photo_f32_, options_.texture, job);
       detected_objects_.reset();
       results_.reliability = share(texture_.reliability);
       results_.tmask_raw = share(texture_.tmask_raw);
@@ -624,7 +608,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       } else {
         // Saliency at the analysis resolution, then bilinear up to the photo.
         const int aw = texture_.tmask_raw.width(), ah = texture_.tmask_raw.height();
-        const Image small_photo = resized(photo_f32_, aw, ah, cv::INTER_AREA);
+        const Image small_photo = resized(*photo_f32_, aw, ah, cv::INTER_AREA);
         const Image small_tmask = analysis_mask(tmask_edited_, aw, ah);
         SaliencyResult sal = saliency_significance(small_photo, small_tmask, options_.saliency, job);
         results_.texture_saliency = share(sal.texture);
@@ -711,7 +695,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
     case Stage::smoothing: independent_work(s, job)(); break;
     case Stage::plan: {
       const Method m = plan_method();
-      const Image& guide = needs(Stage::smoothing) ? *results_.smoothed : photo_f32_;
+      const Image& guide = needs(Stage::smoothing) ? *results_.smoothed : *photo_f32_;
       Image flat;
       if (!results_.significance) {  // scale: significance plays no part
         flat = Image(px.width(), px.height(), 1, SampleType::f32);
@@ -756,14 +740,11 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       }
       SynthesisBackend& backend = backend_instance();
       results_.note = backend_note_;
-      SynthesisInput in{Image(),
-                        *results_.tmask,
-                        convert(*results_.initial, SampleType::f32),
-                        *results_.tmask_out,
-                        *results_.backward_map,
-                        *results_.keep,
-                        *results_.keep_out};
-      const Lend lend(photo_f32_, in.exemplar);
+      // The inputs share the pipeline's images: copies of a 24 MP photo's would cost 460 MB.
+      SynthesisInput in{
+          photo_f32_,         results_.tmask,        convert(*results_.initial, SampleType::f32),
+          results_.tmask_out, results_.backward_map, results_.keep,
+          results_.keep_out};
       std::vector<std::shared_ptr<const Image>> last_of_level;
       PreviewSink sink = [&](const Preview& p) {
         if (static_cast<int>(last_of_level.size()) <= p.level) last_of_level.resize(p.level + 1);
@@ -796,24 +777,16 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       if (results_.synthesis->whole_image) {
         results_.result = share(to_photo_layout(*results_.before_merge, *results_.initial));
       } else {
-        // The merge takes the photo over (a copy of a 24 MP photo costs 288 MB) and the pipeline
-        // converts it again afterwards, also when the merge fails.
-        MergeInput in{std::move(photo_f32_),  *results_.before_merge, *results_.tmask_out,
-                      *results_.backward_map, *results_.keep_out,     *results_.keep};
-        MergeResult r;
-        try {
-          r = merge(std::move(in), options_.merge, backend_instance(), job, {});
-        } catch (...) {
-          photo_f32_ = convert(photo_.pixels, SampleType::f32);
-          throw;
-        }
-        photo_f32_ = convert(photo_.pixels, SampleType::f32);
+        // The inputs share the pipeline's images, as the synthesis's do.
+        MergeInput in{photo_f32_,        results_.before_merge, results_.tmask_out, results_.backward_map,
+                      results_.keep_out, results_.keep};
+        MergeResult r = merge(std::move(in), options_.merge, backend_instance(), job, {});
         results_.result = share(to_photo_layout(r.output, *results_.initial));
         results_.merge_levels = std::move(r.synthesis.levels);
       }
       if (options_.synthesis_coherence_tolerance > 0) {
         job.check_cancel();
-        const Coherences c = coherences(photo_f32_, *results_.initial, *results_.result);
+        const Coherences c = coherences(*photo_f32_, *results_.initial, *results_.result);
         job.check_cancel();
         results_.plan_coherence = c.plan;
         results_.synthesis_coherence = c.synthesis;

@@ -66,7 +66,7 @@ Image Pipeline::sketch(int max_side, const JobControl& job) {
       in.from_smoothed != guide_source || in.from_tmask != results_.tmask) {
     in = {};
     in.photo = area_resized(px, sw, sh);
-    in.guide = guide_source ? area_resized(*guide_source, sw, sh) : area_resized(photo_f32_, sw, sh);
+    in.guide = guide_source ? area_resized(*guide_source, sw, sh) : area_resized(*photo_f32_, sw, sh);
     if (results_.significance) {
       // Averaged, but protected (1) wherever any pixel it covers is.
       in.significance = area_resized(*results_.significance, sw, sh);

@@ -29,8 +29,11 @@ struct Plane {
 };
 
 Plane to_plane(const Image& img, double scale) {
-  const Image f = convert(img, SampleType::f32);
-  cv::Mat m = detail::as_mat(f);
+  // An f32 image is read where it is: the pipeline compares with its 24 MP photo (288 MB), on two
+  // threads at once.
+  Image converted;
+  if (img.type() != SampleType::f32) converted = convert(img, SampleType::f32);
+  cv::Mat m = detail::as_mat(img.type() == SampleType::f32 ? img : converted);
   // Alpha does not take part in the comparison.
   if (m.channels() == 4) cv::cvtColor(m, m, cv::COLOR_RGBA2RGB);
   if (m.channels() == 2) {

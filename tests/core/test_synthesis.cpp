@@ -87,21 +87,24 @@ SynthesisInput scaled_input(const Image& ex, const Image& ex_mask, int tw, int t
   SynthesisInput in;
   in.exemplar = ex;
   in.exemplar_mask = ex_mask;
-  in.initial = Image(tw, th, 3, SampleType::f32);
-  cv::Mat init = detail::as_mat(in.initial);
+  Image initial(tw, th, 3, SampleType::f32);
+  cv::Mat init = detail::as_mat(initial);
   cv::resize(detail::as_mat(ex), init, cv::Size(tw, th), 0, 0, cv::INTER_LINEAR);
+  in.initial = std::move(initial);
   if (!ex_mask.empty()) {
-    in.initial_mask = Image(tw, th, 1, SampleType::u8);
-    cv::Mat m = detail::as_mat(in.initial_mask);
+    Image mask(tw, th, 1, SampleType::u8);
+    cv::Mat m = detail::as_mat(mask);
     cv::resize(detail::as_mat(ex_mask), m, cv::Size(tw, th), 0, 0, cv::INTER_NEAREST);
+    in.initial_mask = std::move(mask);
   }
-  in.backward_map = Image(tw, th, 2, SampleType::f32);
+  Image map(tw, th, 2, SampleType::f32);
   const float sx = static_cast<float>(ex.width()) / tw, sy = static_cast<float>(ex.height()) / th;
   for (int y = 0; y < th; ++y)
     for (int x = 0; x < tw; ++x) {
-      in.backward_map.row<float>(y)[2 * x] = (x + 0.5f) * sx - 0.5f;
-      in.backward_map.row<float>(y)[2 * x + 1] = (y + 0.5f) * sy - 0.5f;
+      map.row<float>(y)[2 * x] = (x + 0.5f) * sx - 0.5f;
+      map.row<float>(y)[2 * x + 1] = (y + 0.5f) * sy - 0.5f;
     }
+  in.backward_map = std::move(map);
   return in;
 }
 

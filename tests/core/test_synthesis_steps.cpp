@@ -30,16 +30,18 @@ Image sample_f32() {
 SynthesisInput scaled(const Image& photo, int tw, int th) {
   SynthesisInput in;
   in.exemplar = photo;
-  in.initial = Image(tw, th, 3, SampleType::f32);
-  cv::Mat init = detail::as_mat(in.initial);
+  Image initial(tw, th, 3, SampleType::f32);
+  cv::Mat init = detail::as_mat(initial);
   cv::resize(detail::as_mat(photo), init, cv::Size(tw, th), 0, 0, cv::INTER_LINEAR);
-  in.backward_map = Image(tw, th, 2, SampleType::f32);
+  in.initial = std::move(initial);
+  Image map(tw, th, 2, SampleType::f32);
   const float sx = static_cast<float>(photo.width()) / tw, sy = static_cast<float>(photo.height()) / th;
   for (int y = 0; y < th; ++y)
     for (int x = 0; x < tw; ++x) {
-      in.backward_map.row<float>(y)[2 * x] = (x + 0.5f) * sx - 0.5f;
-      in.backward_map.row<float>(y)[2 * x + 1] = (y + 0.5f) * sy - 0.5f;
+      map.row<float>(y)[2 * x] = (x + 0.5f) * sx - 0.5f;
+      map.row<float>(y)[2 * x + 1] = (y + 0.5f) * sy - 0.5f;
     }
+  in.backward_map = std::move(map);
   return in;
 }
 

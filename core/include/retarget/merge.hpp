@@ -14,12 +14,12 @@
 namespace retarget {
 
 struct MergeInput {
-  Image original;         // the whole original photo (the exemplar), as for SynthesisInput::exemplar
-  Image result;           // the synthesized image at the target size
-  Image result_mask;      // T-mask' of the result: 1-channel, T where >= half the full scale
-  Image backward_map;     // 2-channel f32 BackwardMap of the result (output pixel -> source pixel)
-  Image keep{};           // kept objects at the result's size (may be empty): never in the band
-  Image original_keep{};  // the same at the original's size: never copied into the band
+  SharedImage original;         // the whole original photo (the exemplar), as for SynthesisInput::exemplar
+  SharedImage result;           // the synthesized image at the target size
+  SharedImage result_mask;      // T-mask' of the result: 1-channel, T where >= half the full scale
+  SharedImage backward_map;     // 2-channel f32 BackwardMap of the result (output pixel -> source pixel)
+  SharedImage keep{};           // kept objects at the result's size (may be empty): never in the band
+  SharedImage original_keep{};  // the same at the original's size: never copied into the band
 };
 
 // The band's synthesis: one level at the target resolution (a 9 px band vanishes in a pyramid)

@@ -178,7 +178,7 @@ class Pipeline {
   std::function<void()> independent_work(Stage s, const JobControl& job);
 
   Photo photo_;
-  Image photo_f32_;  // RGB or grey f32 copy used by the stages
+  std::shared_ptr<const Image> photo_f32_;  // RGB or grey f32 copy used by the stages
   BackendFactory backends_;
   PipelineOptions options_;
   PipelineEdits edits_;

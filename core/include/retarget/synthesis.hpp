@@ -29,6 +29,7 @@
 
 #include "retarget/image.hpp"
 #include "retarget/progress.hpp"
+#include "retarget/shared_image.hpp"
 
 namespace retarget {
 
@@ -37,16 +38,16 @@ namespace retarget {
 // is in the T-region when its sample is at least half the full scale (u8 >= 128, f32 >= 0.5). An
 // empty mask means "everything is texture".
 struct SynthesisInput {
-  Image exemplar;       // the original photo
-  Image exemplar_mask;  // its T-region mask (same size)
-  Image initial;        // the initial result (F-MultiOp output) at the target size
-  Image initial_mask;   // T-mask' of the initial result (same size as `initial`)
-  Image backward_map;   // 2-channel f32, size of `initial`: per output pixel the source (x, y) in
-                        // exemplar pixels (see op_plan.hpp)
+  SharedImage exemplar;       // the original photo
+  SharedImage exemplar_mask;  // its T-region mask (same size)
+  SharedImage initial;        // the initial result (F-MultiOp output) at the target size
+  SharedImage initial_mask;   // T-mask' of the initial result (same size as `initial`)
+  SharedImage backward_map;   // 2-channel f32, size of `initial`: per output pixel the source (x, y)
+                              // in exemplar pixels (see op_plan.hpp)
   // Kept objects (protected or detected; may be empty): never synthesized and never copied, even
   // under the whole-image rule, which then synthesizes everything else. Masks like the ones above.
-  Image exemplar_keep{};  // exemplar size
-  Image initial_keep{};   // size of `initial`
+  SharedImage exemplar_keep{};  // exemplar size
+  SharedImage initial_keep{};   // size of `initial`
 };
 
 // All parameters; the defaults are the paper's where it gives them. Per-level vectors are indexed

@@ -112,22 +112,23 @@ inline retarget::SynthesisInput scaled_input(const Image& photo, int target_widt
   const int W = photo.width(), H = photo.height(), w = target_width;
   in.exemplar = photo;
   in.initial = area_resize(photo, w, H);
-  in.backward_map = Image(w, H, 2, SampleType::f32);
+  Image map(w, H, 2, SampleType::f32);
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < w; ++x) {
-      in.backward_map.row<float>(y)[2 * x] = static_cast<float>((x + 0.5) * W / w - 0.5);
-      in.backward_map.row<float>(y)[2 * x + 1] = static_cast<float>(y);
+      map.row<float>(y)[2 * x] = static_cast<float>((x + 0.5) * W / w - 0.5);
+      map.row<float>(y)[2 * x + 1] = static_cast<float>(y);
     }
+  in.backward_map = std::move(map);
   if (!tmask.empty()) {
     in.exemplar_mask = tmask;
     Image f(W, H, 1, SampleType::f32);
     for (int y = 0; y < H; ++y)
       for (int x = 0; x < W; ++x) f.row<float>(y)[x] = tmask.row<std::uint8_t>(y)[x] ? 1.0f : 0.0f;
     const Image small = area_resize(f, w, H);
-    in.initial_mask = Image(w, H, 1, SampleType::u8);
+    Image mask(w, H, 1, SampleType::u8);
     for (int y = 0; y < H; ++y)
-      for (int x = 0; x < w; ++x)
-        in.initial_mask.row<std::uint8_t>(y)[x] = small.row<float>(y)[x] >= 0.5f ? 255 : 0;
+      for (int x = 0; x < w; ++x) mask.row<std::uint8_t>(y)[x] = small.row<float>(y)[x] >= 0.5f ? 255 : 0;
+    in.initial_mask = std::move(mask);
   }
   return in;
 }
