@@ -922,7 +922,8 @@ void App::start_export(const std::filesystem::path& path, int quality, bool over
                    backends_.factory,
                    path,
                    quality,
-                   overwrite};
+                   overwrite,
+                   engine_->scale()};
     exporting_.emplace([job = std::move(job), stop = export_stop_.get_token(),
                         progress = export_progress_]() -> std::string {
 #ifdef __linux__

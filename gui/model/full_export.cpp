@@ -3,6 +3,7 @@
 
 #include <cstdio>
 
+#include "proxy.hpp"
 #include "retarget/error.hpp"
 
 namespace studio {
@@ -21,12 +22,35 @@ std::string ExportProgress::text() const {
   return buf;
 }
 
+namespace {
+
+// The plan the editor's engine makes for the key on the proxy: the same photo reduced, target and
+// strokes scaled, default options (both are deterministic).
+std::shared_ptr<const retarget::OpPlan> proxy_plan(const FullExport& job, std::stop_token stop,
+                                                   ExportProgress& progress) {
+  retarget::Pipeline pipeline(make_proxy(*job.photo, job.proxy_scale), job.backends);
+  pipeline.set_target(to_proxy(job.key.target_width, job.proxy_scale),
+                      to_proxy(job.key.target_height, job.proxy_scale));
+  pipeline.set_method(job.key.method);
+  pipeline.set_strokes(to_proxy(job.strokes, job.proxy_scale));
+  pipeline.run_until(retarget::Stage::plan, {stop, [&progress](const retarget::Progress& p) {
+                                               retarget::Progress q = p;
+                                               q.stage = "the preview's " + p.stage;
+                                               progress.set(q);
+                                             }});
+  return pipeline.results().plan;
+}
+
+}  // namespace
+
 std::string export_full_resolution(const FullExport& job, std::stop_token stop, ExportProgress& progress) {
   try {
+    std::shared_ptr<const retarget::OpPlan> guide = job.plan;
+    if (!guide && job.proxy_scale < 1.0) guide = proxy_plan(job, stop, progress);
     retarget::Pipeline pipeline(*job.photo, job.backends);
     retarget::PipelineOptions options;
     options.keep_levels = false;  // nothing shows this run's levels
-    options.multiop.guide = job.plan;
+    options.multiop.guide = guide;
     pipeline.set_options(options);
     pipeline.set_target(job.key.target_width, job.key.target_height);
     pipeline.set_method(job.key.method);

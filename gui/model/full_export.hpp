@@ -28,6 +28,10 @@ struct FullExport {
   std::filesystem::path path;
   int quality = 95;
   bool overwrite = false;
+  // The proxy's scale (proxy.hpp). Without a current plan (an export asked for before the preview
+  // of the key came) the export makes the proxy's plan first, so that it still shows what the
+  // preview will show.
+  double proxy_scale = 1.0;
 };
 
 // What the export is doing, shared between its thread and the UI.

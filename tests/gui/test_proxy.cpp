@@ -3,6 +3,7 @@
 // stop, its progress).
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <stop_token>
@@ -149,6 +150,45 @@ TEST(Proxy, TheExportFollowsTheProxysPlan) {
   // A guide for another target is refused.
   EXPECT_THROW(retarget::plan_retarget(px, flat, 400, 281, retarget::Method::multiop, guided),
                retarget::Error);
+}
+
+// Asked for before the preview of the key came, the export makes the proxy's plan itself: the
+// file is the one the preview's plan gives.
+TEST(Proxy, AnExportWithoutTheProxysPlanMakesItFirst) {
+  studio::LoadRequest req{retarget::test::sample_path("dandelions.jpg"), std::nullopt, std::nullopt, 250};
+  studio::LoadedDocument d = studio::load_document(std::move(req), {}, retarget::cpu_only_backends());
+  d.doc.target.set_width_px(300);
+  d.doc.method = retarget::ResizeMethod::multiop;
+  const std::vector<retarget::Stroke> strokes = {protect_at(120, 140, 30)};
+  d.engine->submit(d.doc.job_key(), strokes);
+  wait_idle(*d.engine);
+  ASSERT_TRUE(d.engine->state().results.plan);
+  retarget::test::TempDir dir{"retarget-proxy"};
+  studio::FullExport with_plan{d.doc.photo,
+                               d.doc.job_key(),
+                               strokes,
+                               d.engine->state().results.plan,
+                               retarget::cpu_only_backends(),
+                               dir.path() / "with_plan.png",
+                               95,
+                               false,
+                               d.engine->scale()};
+  studio::FullExport without = with_plan;
+  without.plan = nullptr;
+  without.path = dir.path() / "without.png";
+  studio::FullExport replanned = without;  // the full resolution's own plan, as before
+  replanned.proxy_scale = 1.0;
+  replanned.path = dir.path() / "replanned.png";
+  studio::ExportProgress progress;
+  for (const studio::FullExport* job : {&with_plan, &without, &replanned})
+    ASSERT_EQ(studio::export_full_resolution(*job, {}, progress), "") << job->path;
+  const retarget::Image a = retarget::load_photo(with_plan.path).pixels;
+  const retarget::Image b = retarget::load_photo(without.path).pixels;
+  const retarget::Image c = retarget::load_photo(replanned.path).pixels;
+  ASSERT_EQ(a.size_bytes(), b.size_bytes());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size_bytes()), 0);
+  // Which the full-resolution plan alone need not give (else this test would show nothing).
+  EXPECT_TRUE(c.size_bytes() != a.size_bytes() || std::memcmp(a.data(), c.data(), a.size_bytes()) != 0);
 }
 
 TEST(Proxy, AStoppedExportLeavesNoFile) {
