@@ -277,8 +277,10 @@ int App::run() {
     std::printf("stats: UI thread CPU: %s\n", cpu_frames_.report().c_str());
     const FrameSummary sk = sketch_times_.all();
     if (sk.frames > 0)
-      std::printf("stats: sketches: %zu, submission to arrival mean %.1f ms, p95 %.1f ms, max %.1f ms\n",
-                  sk.frames, sk.mean_ms, sk.p95_ms, sk.max_ms);
+      std::printf(
+          "stats: sketches while dragging: %zu, submission to arrival mean %.1f ms, p95 %.1f ms, max %.1f "
+          "ms\n",
+          sk.frames, sk.mean_ms, sk.p95_ms, sk.max_ms);
   }
   shutdown();
   return exit_code_;
@@ -292,6 +294,8 @@ void App::pace_frames() {
   while (!input_seen_ && !quit_ && !glfwWindowShouldClose(window_)) {
     const auto since = std::chrono::steady_clock::now() - last_frame_start_;
     if (since >= kMinInterval) break;
+    // A size slider's sketch shows the moment it arrives: the drag waits for it.
+    if (engine_ && engine_->sketch().running && engine_->poll() && !engine_->sketch().running) break;
     glfwWaitEventsTimeout(std::chrono::duration<double>(kMinInterval - since).count());
   }
   input_seen_ = false;
@@ -324,8 +328,9 @@ void App::frame() {
   const auto start = last_frame_start_ = std::chrono::steady_clock::now();
   const double cpu_start = thread_cpu_ms();
   poll_tasks();
-  if (engine_ && engine_->poll()) {
-    report_result();
+  if (engine_) {
+    engine_->poll();
+    report_result();  // both print once per new result or sketch
     note_sketch();
   }
   rebuild_overlay_if_needed();
@@ -1015,14 +1020,17 @@ bool App::sketch_shown() const {
   if (!doc_ || !engine_ || result_current()) return false;
   const SketchState& s = engine_->sketch();
   const JobKey key = doc_->job_key();
-  return s.image && s.key && s.key->strokes_id == key.strokes_id && s.key->method == key.method;
+  // While the slider moves the latest one, a step behind at most; afterwards only one of this size.
+  return s.image && s.key && s.key->strokes_id == key.strokes_id && s.key->method == key.method &&
+         (editor_.size_dragging ||
+          (s.key->target_width == key.target_width && s.key->target_height == key.target_height));
 }
 
 void App::note_sketch() {
   const SketchState& s = engine_->sketch();
   if (!s.image || s.image == seen_sketch_) return;
   seen_sketch_ = s.image;
-  sketch_times_.record(s.ms, true);
+  if (editor_.size_dragging) sketch_times_.record(s.ms, true);  // the frames of a drag, not a warm-up
   if (args_.stats) {
     std::printf("retarget-studio: sketch %dx%d of %dx%d in %.0f ms\n", s.image->width(), s.image->height(),
                 s.key->target_width, s.key->target_height, s.ms);
@@ -1048,10 +1056,9 @@ void App::submit_if_needed() {
   // A size slider being dragged: a multi-operator sketch follows every change, one in flight at a
   // time, and the run waits until the size has rested for 300 ms (or the slider is let go).
   const bool resting = now - params_changed_at_ >= std::chrono::milliseconds(300);
+  const auto sketched = [&] { return engine_->sketch().running || engine_->sketch_submitted() == key; };
   if (editor_.size_dragging && !resting) {
-    const SketchState& sketch = engine_->sketch();
-    if (!sketch.running && !(sketch.key && *sketch.key == key))
-      engine_->submit_sketch(key, doc_->history.applied_copy(), kSketchMaxSide);
+    if (!sketched()) engine_->submit_sketch(key, doc_->history.applied_copy(), kSketchMaxSide);
     return;
   }
   // Before the first Run only the analysis follows the edits (it is what the mask views show);
@@ -1059,7 +1066,14 @@ void App::submit_if_needed() {
   const retarget::Stage want =
       full_requested_ && editor_.live_update ? retarget::Stage::merge : retarget::Stage::significance;
   const auto& sent = engine_->submitted_key();
-  if (sent && *sent == key && engine_->submitted_last() >= want) return;  // asked for already (or cancelled)
+  if (sent && *sent == key && engine_->submitted_last() >= want) {  // asked for already (or cancelled)
+    // Idle: a sketch of this size makes a drag's first frame as quick as the others (the sketch's
+    // reduced analysis and the plan's palette are made once), and stands in for a result before
+    // the first Run.
+    if (!engine_->busy() && analysis_current() && !sketched())
+      engine_->submit_sketch(key, doc_->history.applied_copy(), kSketchMaxSide);
+    return;
+  }
   // A size being typed changes at every keystroke: wait until it settles. A stroke goes at once.
   if (sent && !(*sent == key) && sent->same_analysis(key) && !resting) return;
   engine_->submit(key, doc_->history.applied_copy(), want);

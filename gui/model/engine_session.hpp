@@ -88,6 +88,8 @@ class EngineSession {
 
   const EngineState& state() const { return state_; }
   const SketchState& sketch() const { return sketch_; }
+  // The key of the last sketch asked for (nullopt before the first), arrived, failed or not.
+  const std::optional<JobKey>& sketch_submitted() const { return sketch_submitted_; }
   // The key and last stage of the latest submitted job (nullopt before the first).
   const std::optional<JobKey>& submitted_key() const { return submitted_key_; }
   retarget::Stage submitted_last() const { return state_.last; }

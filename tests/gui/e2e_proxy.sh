@@ -58,6 +58,7 @@ at_percent() { echo $((sx + 6 + (sw - 12) * ($1 - 10) / 190)); }
 slider_y=$((sy + sh / 2))
 xdotool mousemove --window "$wid" "$(at_percent 50)" "$slider_y"
 sleep 0.3
+before_drag=$(grep -c "retarget-studio: sketch " "$work/studio.log" || true)
 xdotool mousedown 1
 drag_start=$(date +%s.%N)
 for x in $(seq "$(at_percent 50)" 4 "$(at_percent 80)"); do
@@ -68,7 +69,7 @@ sleep 0.3
 [[ -n "${E2E_SHOTS:-}" ]] && import -window root "$E2E_SHOTS/drag.png"
 sleep 1.2
 xdotool mouseup 1
-sketches=$(grep -c "retarget-studio: sketch " "$work/studio.log" || true)
+sketches=$(( $(grep -c "retarget-studio: sketch " "$work/studio.log" || true) - before_drag ))
 (( sketches >= 3 )) || fail "only $sketches sketches while the slider moved"
 last_sketch=$(grep "retarget-studio: sketch " "$work/studio.log" | tail -1)
 target=$(sed 's/.* of \([0-9]*x[0-9]*\) in .*/\1/' <<<"$last_sketch")
