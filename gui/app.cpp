@@ -507,9 +507,9 @@ void App::draw_ui(const PanelContext& ctx) {
     else if (!ctx.analysis_current)
       g.badge = busy ? "Updating..." : "Out of date";
   } else if (!is_photo_view(editor_.view) && sketch_shown()) {
-    g.badge = editor_.size_dragging ? "Live sketch (multi-operator)"
-              : busy                ? "Sketch; the synthesis is running"
-                                    : "Sketch (multi-operator): press R for the synthesis";
+    g.badge = editor_.size_dragging ? "Live sketch"
+              : busy                ? "Sketch; synthesizing..."
+                                    : "Sketch: press R to synthesize";
   } else if (!is_photo_view(editor_.view)) {
     const bool have = editor_.view == View::initial ? ctx.has_initial
                       : editor_.view == View::live  ? ctx.has_preview || ctx.has_initial
@@ -760,7 +760,7 @@ void App::poll_tasks() {
       }
       doc_ = std::move(d.doc);
       engine_ = std::move(d.engine);
-      reported_generation_ = 0;  // the new engine counts its jobs from 1
+      reported_result_.reset();
       full_requested_ = args_.run || (args_.view && !is_photo_view(*args_.view));
       if (args_.width || args_.height || args_.method || args_.backend) {
         // The command line's parameters apply to the first document only.
@@ -991,9 +991,9 @@ std::string App::view_resolution() const {
 void App::report_result() {
   const EngineState& s = engine_->state();
   if (s.status != EngineStatus::finished || !s.results.result || !result_current() ||
-      reported_generation_ == s.generation)
+      reported_result_ == s.results.result)
     return;
-  reported_generation_ = s.generation;
+  reported_result_ = s.results.result;
   // A line per new result (the end-to-end tests see when the view updated).
   std::printf("retarget-studio: %s %dx%d ready in %.1f s\n", engine_->scale() < 1.0 ? "preview" : "result",
               s.results.result->width(), s.results.result->height(), s.elapsed_ms / 1000.0);

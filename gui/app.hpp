@@ -156,8 +156,8 @@ class App {
   std::filesystem::path exporting_path_;
   // An export of a document edited on a proxy renders the full resolution (full_export.hpp).
   std::stop_source export_stop_;
-  std::shared_ptr<ExportProgress> export_progress_;  // null for an export of the displayed result
-  std::uint64_t reported_generation_ = 0;            // the last job whose result was announced
+  std::shared_ptr<ExportProgress> export_progress_;         // null for an export of the displayed result
+  std::shared_ptr<const retarget::Image> reported_result_;  // the last result announced
   std::vector<BackgroundTask<void>> retiring_;
 
   EditorState editor_;

@@ -100,6 +100,7 @@ bool EngineSession::poll() {
 void EngineSession::take_sketch(PipelineEvent& e) {
   if (e.kind == PipelineEvent::Kind::progress || e.kind == PipelineEvent::Kind::preview) return;
   sketch_.running = false;
+  state_.stats = e.stats;  // a sketch may have run the analysis
   sketch_.ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sketch_started_).count();
   if (e.kind == PipelineEvent::Kind::sketch) {
