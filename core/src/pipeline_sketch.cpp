@@ -16,17 +16,14 @@ Image area_resized(const Image& src, int w, int h) {
   return detail::to_image(out);
 }
 
-// A 0/255 mask reduced so that a pixel is set where any pixel it covers was (as the coarse seams
-// count a block: what must not be cut stays uncut at the smaller size); empty stays empty.
-Image any_reduced(const Image& mask, int w, int h) {
+// A 0/255 mask area-reduced, then set where the covered share reaches `at_least` of 255: 1 for
+// what must not be cut (set where any covered pixel was, as the coarse seams count a block), 128
+// for the T-region, which only weighs what scaling distorts. Empty stays empty.
+Image reduced_mask(const Image& mask, int w, int h, int at_least) {
   if (mask.empty()) return mask;
   cv::Mat out;
   cv::resize(detail::as_mat(mask), out, cv::Size(w, h), 0, 0, cv::INTER_AREA);
-  return detail::to_image(out != 0);
-}
-
-Image binary_of(const cv::Mat& mask) {
-  return detail::to_image(mask);
+  return detail::to_image(out >= at_least);
 }
 
 // Labels (u16) reduced by taking the nearest: an object smaller than a reduced pixel may vanish,
@@ -36,14 +33,6 @@ Image nearest_resized(const Image& labels, int w, int h) {
   cv::Mat out;
   cv::resize(detail::as_mat(labels), out, cv::Size(w, h), 0, 0, cv::INTER_NEAREST);
   return detail::to_image(out);
-}
-
-// Half or more set: the T-region only weighs what scaling distorts.
-Image majority_reduced(const Image& mask, int w, int h) {
-  if (mask.empty()) return mask;
-  cv::Mat out;
-  cv::resize(detail::as_mat(mask), out, cv::Size(w, h), 0, 0, cv::INTER_AREA);
-  return detail::to_image(out >= 128);
 }
 
 }  // namespace
@@ -70,12 +59,13 @@ Image Pipeline::sketch(int max_side, const JobControl& job) {
     if (results_.significance) {
       // Averaged, but protected (1) wherever any pixel it covers is.
       in.significance = area_resized(*results_.significance, sw, sh);
-      const Image protect = any_reduced(binary_of(detail::as_mat(*results_.significance) >= 1.0f), sw, sh);
+      const Image protect =
+          reduced_mask(detail::to_image(detail::as_mat(*results_.significance) >= 1.0f), sw, sh, 1);
       detail::as_mat(in.significance).setTo(1.0f, detail::as_mat(protect));
     } else {
       in.significance = Image(sw, sh, 1, SampleType::f32);
     }
-    in.texture = results_.tmask ? majority_reduced(*results_.tmask, sw, sh) : Image();
+    in.texture = results_.tmask ? reduced_mask(*results_.tmask, sw, sh, 128) : Image();
     in.object_labels = nearest_resized(object_labels_, sw, sh);
     in.part_labels = nearest_resized(part_labels_, sw, sh);
     in.width = sw;
