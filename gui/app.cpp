@@ -356,6 +356,12 @@ void App::frame() {
   autosave();
   // A size drag is about the result: from a photo view it shows the result view.
   if (editor_.size_dragging && !was_dragging_ && is_photo_view(editor_.view)) editor_.view = View::result;
+  if (!editor_.size_dragging && was_dragging_ && drag_sketches_ >= 3) {
+    // The next drag's sketches at the size this machine can draw in time.
+    sketch_side_ = next_sketch_side(sketch_side_, drag_sketch_ms_ / drag_sketches_);
+    drag_sketch_ms_ = 0;
+    drag_sketches_ = 0;
+  }
   was_dragging_ = editor_.size_dragging;
   if (args_.stats && doc_ && !layout_printed_ && target_panel_.width_slider.w > 0) {
     const Rect& r = target_panel_.width_slider;
@@ -1030,7 +1036,10 @@ void App::note_sketch() {
   const SketchState& s = engine_->sketch();
   if (!s.image || s.image == seen_sketch_) return;
   seen_sketch_ = s.image;
-  if (editor_.size_dragging) sketch_times_.record(s.ms, true);  // the frames of a drag, not a warm-up
+  if (!editor_.size_dragging) return;  // a warm-up, not a frame of a drag
+  sketch_times_.record(s.ms, true);
+  drag_sketch_ms_ += s.ms;
+  ++drag_sketches_;
   if (args_.stats) {
     std::printf("retarget-studio: sketch %dx%d of %dx%d in %.0f ms\n", s.image->width(), s.image->height(),
                 s.key->target_width, s.key->target_height, s.ms);
@@ -1058,7 +1067,7 @@ void App::submit_if_needed() {
   const bool resting = now - params_changed_at_ >= std::chrono::milliseconds(300);
   const auto sketched = [&] { return engine_->sketch().running || engine_->sketch_submitted() == key; };
   if (editor_.size_dragging && !resting) {
-    if (!sketched()) engine_->submit_sketch(key, doc_->history.applied_copy(), kSketchMaxSide);
+    if (!sketched()) engine_->submit_sketch(key, doc_->history.applied_copy(), sketch_side_);
     return;
   }
   // Before the first Run only the analysis follows the edits (it is what the mask views show);
@@ -1071,7 +1080,7 @@ void App::submit_if_needed() {
     // reduced analysis and the plan's palette are made once), and stands in for a result before
     // the first Run.
     if (!engine_->busy() && analysis_current() && !sketched())
-      engine_->submit_sketch(key, doc_->history.applied_copy(), kSketchMaxSide);
+      engine_->submit_sketch(key, doc_->history.applied_copy(), sketch_side_);
     return;
   }
   // A size being typed changes at every keystroke: wait until it settles. A stroke goes at once.

@@ -38,6 +38,7 @@
 #include "panels/target_panel.hpp"
 #include "panels/tools_panel.hpp"
 #include "panels/view_panel.hpp"
+#include "proxy.hpp"
 #include "recent_files.hpp"
 #include "recovery.hpp"
 #include "shortcuts.hpp"
@@ -139,6 +140,9 @@ class App {
   bool was_dragging_ = false;                           // a size slider was held last frame
   std::shared_ptr<const retarget::Image> seen_sketch_;  // the last sketch counted
   FrameStats sketch_times_;                             // submission to arrival, per sketch
+  int sketch_side_ = kSketchMaxSide;                    // next_sketch_side after every drag
+  double drag_sketch_ms_ = 0;                           // this drag's sketches: their time
+  int drag_sketches_ = 0;                               // and their count
   bool layout_printed_ = false;                         // --stats: the width slider's place
 
   // Stroke overlay (built on a task from a copy of the strokes)

@@ -39,4 +39,10 @@ std::vector<retarget::Stroke> to_proxy(std::vector<retarget::Stroke> strokes, do
   return strokes;
 }
 
+int next_sketch_side(int side, double mean_ms, int max_side) {
+  if (mean_ms < 25.0) return std::min(max_side, side * 3 / 2);
+  if (mean_ms > 60.0) return std::max(kSketchMaxSide, side * 2 / 3);
+  return side;
+}
+
 }  // namespace studio

@@ -17,8 +17,11 @@ inline constexpr int kProxyMaxSide = 1280;
 
 // A size slider's sketch (Pipeline::sketch) of the proxy: on a 2-core machine 26 ms a frame of a
 // drag at 480 px, 35 ms at 640 px, 112 ms at the proxy's 1280 (build/tests/bench/bench_sketch),
-// which leaves room for the display's own work within a frame budget of 100 ms.
+// and 70-85 ms at 480 px in the editor beside a software renderer. So 480 px to start with; a
+// machine that sketches a drag in under 25 ms on average gets sharper ones next time, up to the
+// proxy's size, and one that takes over 60 ms goes back, never below kSketchMaxSide.
 inline constexpr int kSketchMaxSide = 480;
+int next_sketch_side(int side, double mean_ms, int max_side = kProxyMaxSide);
 
 // Proxy pixels per photo pixel: 1 for a photo whose longer side is at most max_side.
 double proxy_scale(int width, int height, int max_side = kProxyMaxSide);

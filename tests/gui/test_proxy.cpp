@@ -55,6 +55,15 @@ TEST(Proxy, ScaleSizesAndStrokes) {
   EXPECT_EQ(same[0], protect_at(3.5f, 7.5f, 8));
 }
 
+TEST(Proxy, SketchesGrowWhereTheyAreQuickAndComeBackWhereTheyAreNot) {
+  EXPECT_EQ(studio::next_sketch_side(480, 20.0), 720);
+  EXPECT_EQ(studio::next_sketch_side(960, 10.0), 1280);  // never above the proxy
+  EXPECT_EQ(studio::next_sketch_side(1280, 10.0), 1280);
+  EXPECT_EQ(studio::next_sketch_side(720, 40.0), 720);
+  EXPECT_EQ(studio::next_sketch_side(720, 90.0), 480);
+  EXPECT_EQ(studio::next_sketch_side(480, 90.0), 480);  // never below the start
+}
+
 TEST(Proxy, MakeProxyKeepsTheMetadata) {
   const retarget::Photo photo = retarget::load_photo(retarget::test::sample_path("chelsea_cat.png"));
   const retarget::Photo proxy = studio::make_proxy(photo, 0.5);
