@@ -1070,6 +1070,13 @@ void App::submit_if_needed() {
     if (!sketched()) engine_->submit_sketch(key, doc_->history.applied_copy(), sketch_side_);
     return;
   }
+  // A sketch in flight finishes first (a frame's work at most): a drag that rests then shows its
+  // own size's sketch while the synthesis runs, not the one of a size it passed.
+  if (engine_->sketch().running) return;
+  if (editor_.size_dragging && !sketched()) {
+    engine_->submit_sketch(key, doc_->history.applied_copy(), sketch_side_);
+    return;
+  }
   // Before the first Run only the analysis follows the edits (it is what the mask views show);
   // after it, with "re-run after edits" on, the whole result does.
   const retarget::Stage want =
