@@ -714,6 +714,60 @@ void build_axis(Full& cur, Axis axis, int target, GridPoint g, const GuidedAxis*
   }
 }
 
+// The search's choice of amounts, made on a working copy of the image and its maps.
+Choice search_copy_choice(const Image& image, const Image& significance, const Image& uncut,
+                          const Image& rigid, const Image& must, const Image& texture, int target_width,
+                          int target_height, Method method, const MultiOpOptions& options,
+                          const JobControl& job) {
+  const int w = significance.width(), h = significance.height();
+  // The working copy: area-downscaled so its long side is at most search_max_side.
+  const double f = std::min(1.0, static_cast<double>(options.search_max_side) / std::max(w, h));
+  const int sw = std::max(1, static_cast<int>(std::lround(w * f))),
+            sh = std::max(1, static_cast<int>(std::lround(h * f)));
+  cv::Mat small, small_sig;
+  cv::resize(detail::as_mat(image), small, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
+  cv::resize(detail::as_mat(significance), small_sig, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
+  Context ctx;
+  ctx.options = options;
+  Work source;
+  source.rgb = detail::to_image(small);
+  source.sig = detail::to_image(small_sig);
+  const auto small_mask = [&](const Image& m) {
+    if (m.empty()) return Image();
+    cv::Mat small_m;
+    cv::resize(detail::as_mat(m), small_m, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
+    return detail::to_image(small_m != 0);
+  };
+  source.keep = small_mask(uncut);
+  source.rigid = small_mask(rigid);
+  source.must = small_mask(must);
+  // What scaling distorts: the significance times scale_distortion, texture_scale_distortion in
+  // the T-region (a squeezed texel is seen where a squeezed sky is not).
+  source.scaled = Image(sw, sh, 1, SampleType::f32);
+  {
+    const Image small_texture = small_mask(texture);
+    const auto plain = static_cast<float>(options.scale_distortion);
+    const auto textured = static_cast<float>(options.texture_scale_distortion);
+    for (int y = 0; y < sh; ++y) {
+      const float* sg = source.sig.row<float>(y);
+      const std::uint8_t* tx = small_texture.empty() ? nullptr : small_texture.row<std::uint8_t>(y);
+      float* o = source.scaled.row<float>(y);
+      for (int x = 0; x < sw; ++x) o[x] = std::clamp(sg[x], 0.0f, 1.0f) * (tx && tx[x] ? textured : plain);
+    }
+  }
+  const Image lab = detail::to_lab(source.rgb);
+  ctx.palette = palette_of(lab, options.dominant_colours, job);
+  source.labels = detail::palette_labels(lab, ctx.palette);
+  ctx.source_colours = detail::colour_histogram(source.labels, ctx.palette.size());
+  const auto small_target = [](int t, int s, int ss) {
+    return std::clamp(static_cast<int>(std::lround(static_cast<double>(t) * ss / s)), 1, 4 * ss);
+  };
+  const int stw = small_target(target_width, w, sw), sth = small_target(target_height, h, sh);
+  job.report({"plan", 0, 0, 0.0, 0.05});
+  const std::optional<Method> only = method == Method::multiop ? std::nullopt : std::optional<Method>(method);
+  return choose(source, target_width != w ? stw : sw, target_height != h ? sth : sh, ctx, only, job);
+}
+
 }  // namespace
 
 Image rigid_regions(const Image& keep) {
@@ -898,52 +952,6 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
   plan.target_height = target_height;
   plan.method = to_string(method);
 
-  // The working copy: area-downscaled so its long side is at most search_max_side.
-  const double f = std::min(1.0, static_cast<double>(options.search_max_side) / std::max(w, h));
-  const int sw = std::max(1, static_cast<int>(std::lround(w * f))),
-            sh = std::max(1, static_cast<int>(std::lround(h * f)));
-  cv::Mat small, small_sig;
-  cv::resize(detail::as_mat(image), small, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
-  cv::resize(detail::as_mat(significance), small_sig, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
-  Context ctx;
-  ctx.options = options;
-  Work source;
-  source.rgb = detail::to_image(small);
-  source.sig = detail::to_image(small_sig);
-  const auto small_mask = [&](const Image& m) {
-    if (m.empty()) return Image();
-    cv::Mat small_m;
-    cv::resize(detail::as_mat(m), small_m, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
-    return detail::to_image(small_m != 0);
-  };
-  source.keep = small_mask(uncut);
-  source.rigid = small_mask(rigid);
-  source.must = small_mask(must);
-  // What scaling distorts: the significance times scale_distortion, texture_scale_distortion in
-  // the T-region (a squeezed texel is seen where a squeezed sky is not).
-  source.scaled = Image(sw, sh, 1, SampleType::f32);
-  {
-    const Image small_texture = small_mask(texture);
-    const auto plain = static_cast<float>(options.scale_distortion);
-    const auto textured = static_cast<float>(options.texture_scale_distortion);
-    for (int y = 0; y < sh; ++y) {
-      const float* sg = source.sig.row<float>(y);
-      const std::uint8_t* tx = small_texture.empty() ? nullptr : small_texture.row<std::uint8_t>(y);
-      float* o = source.scaled.row<float>(y);
-      for (int x = 0; x < sw; ++x) o[x] = std::clamp(sg[x], 0.0f, 1.0f) * (tx && tx[x] ? textured : plain);
-    }
-  }
-  const Image lab = detail::to_lab(source.rgb);
-  ctx.palette = palette_of(lab, options.dominant_colours, job);
-  source.labels = detail::palette_labels(lab, ctx.palette);
-  ctx.source_colours = detail::colour_histogram(source.labels, ctx.palette.size());
-  const auto small_target = [](int t, int s, int ss) {
-    return std::clamp(static_cast<int>(std::lround(static_cast<double>(t) * ss / s)), 1, 4 * ss);
-  };
-  const int stw = small_target(target_width, w, sw), sth = small_target(target_height, h, sh);
-  job.report({"plan", 0, 0, 0.0, 0.05});
-
-  const std::optional<Method> only = method == Method::multiop ? std::nullopt : std::optional<Method>(method);
   GuidedAxis guided_width, guided_height;
   Choice choice;
   if (options.guide) {
@@ -952,7 +960,8 @@ OpPlan plan_retarget(const Image& image, const Image& significance_in, const Ima
     guided_axes(*options.guide, w, h, target_width, target_height, guided_width, guided_height);
     choice.cost = options.guide->cost;
   } else {
-    choice = choose(source, target_width != w ? stw : sw, target_height != h ? sth : sh, ctx, only, job);
+    choice = search_copy_choice(image, significance, uncut, rigid, must, texture, target_width, target_height,
+                                method, options, job);
   }
   plan.cost = choice.cost;
   job.report({"plan", 0, 0, plan.cost, 0.7});
