@@ -48,6 +48,7 @@
 
 #include "cv_bridge.hpp"
 #include "dominant_colours.hpp"
+#include "image_resizing.hpp"
 #include "retarget/error.hpp"
 #include "seam_kernels.hpp"
 
@@ -724,28 +725,19 @@ Choice search_copy_choice(const Image& image, const Image& significance, const I
   const double f = std::min(1.0, static_cast<double>(options.search_max_side) / std::max(w, h));
   const int sw = std::max(1, static_cast<int>(std::lround(w * f))),
             sh = std::max(1, static_cast<int>(std::lround(h * f)));
-  cv::Mat small, small_sig;
-  cv::resize(detail::as_mat(image), small, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
-  cv::resize(detail::as_mat(significance), small_sig, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
   Context ctx;
   ctx.options = options;
   Work source;
-  source.rgb = detail::to_image(small);
-  source.sig = detail::to_image(small_sig);
-  const auto small_mask = [&](const Image& m) {
-    if (m.empty()) return Image();
-    cv::Mat small_m;
-    cv::resize(detail::as_mat(m), small_m, cv::Size(sw, sh), 0, 0, cv::INTER_AREA);
-    return detail::to_image(small_m != 0);
-  };
-  source.keep = small_mask(uncut);
-  source.rigid = small_mask(rigid);
-  source.must = small_mask(must);
+  source.rgb = detail::resized(image, sw, sh, cv::INTER_AREA);
+  source.sig = detail::resized(significance, sw, sh, cv::INTER_AREA);
+  source.keep = detail::reduced_mask(uncut, sw, sh, 1);
+  source.rigid = detail::reduced_mask(rigid, sw, sh, 1);
+  source.must = detail::reduced_mask(must, sw, sh, 1);
   // What scaling distorts: the significance times scale_distortion, texture_scale_distortion in
   // the T-region (a squeezed texel is seen where a squeezed sky is not).
   source.scaled = Image(sw, sh, 1, SampleType::f32);
   {
-    const Image small_texture = small_mask(texture);
+    const Image small_texture = detail::reduced_mask(texture, sw, sh, 1);
     const auto plain = static_cast<float>(options.scale_distortion);
     const auto textured = static_cast<float>(options.texture_scale_distortion);
     for (int y = 0; y < sh; ++y) {
@@ -759,10 +751,8 @@ Choice search_copy_choice(const Image& image, const Image& significance, const I
   ctx.palette = palette_of(lab, options.dominant_colours, job);
   source.labels = detail::palette_labels(lab, ctx.palette);
   ctx.source_colours = detail::colour_histogram(source.labels, ctx.palette.size());
-  const auto small_target = [](int t, int s, int ss) {
-    return std::clamp(static_cast<int>(std::lround(static_cast<double>(t) * ss / s)), 1, 4 * ss);
-  };
-  const int stw = small_target(target_width, w, sw), sth = small_target(target_height, h, sh);
+  const int stw = detail::reduced_length(target_width, w, sw),
+            sth = detail::reduced_length(target_height, h, sh);
   job.report({"plan", 0, 0, 0.0, 0.05});
   const std::optional<Method> only = method == Method::multiop ? std::nullopt : std::optional<Method>(method);
   return choose(source, target_width != w ? stw : sw, target_height != h ? sth : sh, ctx, only, job);

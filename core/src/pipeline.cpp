@@ -11,6 +11,7 @@
 
 #include "components.hpp"
 #include "cv_bridge.hpp"
+#include "image_resizing.hpp"
 #include "object_labels.hpp"
 #include "retarget/error.hpp"
 #include "retarget/similarity.hpp"
@@ -71,29 +72,11 @@ void paint_where(Image& target, const Image& mask, float value) {
   }
 }
 
-Image resized(const Image& src, int w, int h, int interpolation) {
-  if (src.width() == w && src.height() == h) return src;
-  cv::Mat out;
-  cv::resize(detail::as_mat(src), out, cv::Size(w, h), 0, 0, interpolation);
-  return detail::to_image(out);
-}
-
 // A given mask as 0/255: any non-zero value is texture.
 Image binary(const Image& mask) {
   Image out = mask;
   for (int y = 0; y < out.height(); ++y)
     for (int x = 0; x < out.width(); ++x) out.row<std::uint8_t>(y)[x] = out.row<std::uint8_t>(y)[x] ? 255 : 0;
-  return out;
-}
-
-// A photo-sized 0/255 mask at the analysis size (area-averaged, then half or more is set).
-Image analysis_mask(const Image& mask, int w, int h) {
-  Image out = resized(mask, w, h, cv::INTER_AREA);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      auto& v = out.row<std::uint8_t>(y)[x];
-      v = v >= 128 ? 255 : 0;
-    }
   return out;
 }
 
@@ -608,14 +591,14 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
       } else {
         // Saliency at the analysis resolution, then bilinear up to the photo.
         const int aw = texture_.tmask_raw.width(), ah = texture_.tmask_raw.height();
-        const Image small_photo = resized(*photo_f32_, aw, ah, cv::INTER_AREA);
-        const Image small_tmask = analysis_mask(tmask_edited_, aw, ah);
+        const Image small_photo = detail::resized(*photo_f32_, aw, ah, cv::INTER_AREA);
+        const Image small_tmask = detail::reduced_mask(tmask_edited_, aw, ah, 128);
         SaliencyResult sal = saliency_significance(small_photo, small_tmask, options_.saliency, job);
         results_.texture_saliency = share(sal.texture);
         results_.global_saliency = share(sal.global);
         results_.global_method =
             sal.method == GlobalMethod::manifold_ranking ? "manifold_ranking" : "hierarchical";
-        significance = resized(sal.significance, px.width(), px.height(), cv::INTER_LINEAR);
+        significance = detail::resized(sal.significance, px.width(), px.height(), cv::INTER_LINEAR);
         for (int y = 0; y < significance.height(); ++y)
           for (int x = 0; x < significance.width(); ++x) {
             float& v = significance.row<float>(y)[x];
@@ -624,7 +607,7 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
         if (options_.keep_objects && !detected_objects_) {
           // With T corrections the objects come from the saliency of the uncorrected T-mask.
           const Image base_tmask =
-              analysis_mask(edits_.tmask.empty() ? texture_.tmask : binary(edits_.tmask), aw, ah);
+              detail::reduced_mask(edits_.tmask.empty() ? texture_.tmask : binary(edits_.tmask), aw, ah, 128);
           const bool corrected = !same_image(base_tmask, small_tmask);
           const Image global =
               corrected ? saliency_significance(small_photo, base_tmask, options_.saliency, job).global
@@ -645,11 +628,11 @@ void Pipeline::run_stage(Stage s, const JobControl& job, const PreviewSink& prev
         }
         if (options_.keep_objects) {
           object_labels_ =
-              resized(detected_objects_->labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
-          part_labels_ =
-              detected_objects_->part_labels.empty()
-                  ? Image()
-                  : resized(detected_objects_->part_labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
+              detail::resized(detected_objects_->labels, px.width(), px.height(), cv::INTER_NEAREST_EXACT);
+          part_labels_ = detected_objects_->part_labels.empty()
+                             ? Image()
+                             : detail::resized(detected_objects_->part_labels, px.width(), px.height(),
+                                               cv::INTER_NEAREST_EXACT);
         }
       }
       // Protect wins over discard where both masks are set, as in corrections.hpp: a removed

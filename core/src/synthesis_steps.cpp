@@ -17,6 +17,7 @@
 
 #include "band_sums.hpp"
 #include "cv_bridge.hpp"
+#include "image_resizing.hpp"
 #include "retarget/error.hpp"
 #include "synthesis_internal.hpp"
 
@@ -97,19 +98,13 @@ Image without(const Image& mask, const Image& keep, int w, int h) {
   return out;
 }
 
-Image resized(const Image& src, int w, int h, int interpolation) {
-  Image dst(w, h, src.channels(), src.type());
-  cv::Mat d = detail::as_mat(dst);
-  cv::resize(detail::as_mat(src), d, cv::Size(w, h), 0, 0, interpolation);
-  return dst;
-}
-
 // A binary mask at w x h as 0/1 bytes: area-averaged, then at least half T (or, with `any`, some
 // T). An empty mask is all T.
 std::vector<std::uint8_t> level_mask(const Image& full, int w, int h, bool any) {
   std::vector<std::uint8_t> out(static_cast<std::size_t>(w) * h, 1);
   if (full.empty()) return out;
-  const Image small = full.width() == w && full.height() == h ? Image() : resized(full, w, h, cv::INTER_AREA);
+  const Image small =
+      full.width() == w && full.height() == h ? Image() : detail::resized(full, w, h, cv::INTER_AREA);
   const Image& m = small.empty() ? full : small;
   for (int y = 0; y < h; ++y) {
     const std::uint8_t* s = m.row<std::uint8_t>(y);
@@ -321,7 +316,7 @@ Level::Level(const CheckedInputs& in, const Regions& regions, const LevelPlan& p
   norm = 1.0f / static_cast<float>(std::max(in.ew, in.eh));  // normalized coordinates
   auto at_level = [](const Image& full, int lw, int lh, Image& store) -> const Image* {
     if (full.width() == lw && full.height() == lh) return &full;
-    store = resized(full, lw, lh, cv::INTER_AREA);
+    store = detail::resized(full, lw, lh, cv::INTER_AREA);
     return &store;
   };
   exemplar = at_level(*in.exemplar, ew, eh, exemplar_store_);
@@ -392,7 +387,7 @@ void seed_from_coarser(const Coarse& coarse, const Image& previous_output, const
     for (std::size_t i = 0; i < ns; ++i) seeded[i].index = st.prev[i];
     backend.vote(vote_request(lv, sites, st, seeded, options.spacing), job);
   } else {
-    const Image up = resized(previous_output, lv.w, lv.h, cv::INTER_LINEAR);
+    const Image up = detail::resized(previous_output, lv.w, lv.h, cv::INTER_LINEAR);
     for (int y = 0; y < lv.h; ++y)
       for (int x = 0; x < lv.w; ++x)
         if (lv.mask[static_cast<std::size_t>(y) * lv.w + x])
