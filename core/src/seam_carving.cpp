@@ -27,15 +27,10 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <opencv2/core/utility.hpp>
 #include <string>
 #include <type_traits>
 #include <vector>
-
-#ifdef __linux__
-#include <sys/mman.h>
-#endif
-
-#include <opencv2/core/utility.hpp>
 
 #include "retarget/error.hpp"
 #include "seam_kernels.hpp"
@@ -134,40 +129,17 @@ using detail::predecessor;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// The carver's big buffer. On Linux it asks for transparent huge pages: the update jumps from row
-// to row (32 KiB apart at 2048 px), so huge pages save most TLB misses and page faults.
+// The carver's big buffer, in the image buffers' memory (PixelAllocator): from a few MiB on it
+// is mapped with transparent huge pages asked for. The update jumps from row to row (32 KiB apart
+// at 2048 px), so huge pages save most TLB misses and page faults.
 template <class T>
 class PixelBuffer {
  public:
-  explicit PixelBuffer(std::size_t n) {
-#ifdef __linux__
-    bytes_ = n * sizeof(T);
-    void* p = mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-    if (p != MAP_FAILED) {
-      madvise(p, bytes_, MADV_HUGEPAGE);  // advice only: without it the buffer works the same
-      data_ = static_cast<T*>(p);
-      return;
-    }
-    bytes_ = 0;
-#endif
-    fallback_.resize(n);
-    data_ = fallback_.data();
-  }
-  ~PixelBuffer() {
-#ifdef __linux__
-    if (bytes_ > 0) munmap(data_, bytes_);
-#endif
-  }
-  PixelBuffer(const PixelBuffer&) = delete;
-  PixelBuffer& operator=(const PixelBuffer&) = delete;
-  T* data() {
-    return data_;
-  }
+  explicit PixelBuffer(std::size_t n) : bytes_(n * sizeof(T)) {}
+  T* data() { return reinterpret_cast<T*>(bytes_.data()); }
 
  private:
-  std::size_t bytes_ = 0;
-  T* data_ = nullptr;
-  std::vector<T> fallback_;
+  std::vector<std::byte, PixelAllocator<std::byte>> bytes_;
 };
 
 // The working state of find_seams: per pixel its intensity, its cost and its cumulative cost M,
