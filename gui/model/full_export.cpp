@@ -24,15 +24,21 @@ std::string ExportProgress::text() const {
 
 namespace {
 
+// The export's key and strokes on a pipeline of the photo at `scale` (1: the photo itself).
+void set_job(retarget::Pipeline& pipeline, const FullExport& job, double scale) {
+  pipeline.set_target(to_proxy(job.key.target_width, scale), to_proxy(job.key.target_height, scale));
+  pipeline.set_method(job.key.method);
+  pipeline.set_backend(job.key.backend);
+  pipeline.set_seed(job.key.seed);
+  pipeline.set_strokes(to_proxy(job.strokes, scale));
+}
+
 // The plan the editor's engine makes for the key on the proxy: the same photo reduced, target and
 // strokes scaled, default options (both are deterministic).
 std::shared_ptr<const retarget::OpPlan> proxy_plan(const FullExport& job, std::stop_token stop,
                                                    ExportProgress& progress) {
   retarget::Pipeline pipeline(make_proxy(*job.photo, job.proxy_scale), job.backends);
-  pipeline.set_target(to_proxy(job.key.target_width, job.proxy_scale),
-                      to_proxy(job.key.target_height, job.proxy_scale));
-  pipeline.set_method(job.key.method);
-  pipeline.set_strokes(to_proxy(job.strokes, job.proxy_scale));
+  set_job(pipeline, job, job.proxy_scale);
   pipeline.run_until(retarget::Stage::plan, {stop, [&progress](const retarget::Progress& p) {
                                                retarget::Progress q = p;
                                                q.stage = "the preview's " + p.stage;
@@ -52,11 +58,7 @@ std::string export_full_resolution(const FullExport& job, std::stop_token stop, 
     options.keep_levels = false;  // nothing shows this run's levels
     options.multiop.guide = guide;
     pipeline.set_options(options);
-    pipeline.set_target(job.key.target_width, job.key.target_height);
-    pipeline.set_method(job.key.method);
-    pipeline.set_backend(job.key.backend);
-    pipeline.set_seed(job.key.seed);
-    pipeline.set_strokes(job.strokes);
+    set_job(pipeline, job, 1.0);
     pipeline.run({stop, [&progress](const retarget::Progress& p) { progress.set(p); }});
     retarget::SaveOptions opt;
     opt.jpeg_quality = job.quality;
