@@ -102,11 +102,11 @@ class EngineSession {
  private:
   void take(retarget::PipelineEvent& e);
   void take_sketch(retarget::PipelineEvent& e);
+  // A job of the next generation for the key, its target and strokes at the worker's scale.
+  retarget::PipelineJob job_for(const JobKey& key, std::vector<retarget::Stroke> strokes);
 
   std::unique_ptr<retarget::PipelineWorker> worker_;
   double scale_ = 1.0;
-  retarget::PipelineJob job_for(const JobKey& key, std::vector<retarget::Stroke> strokes);
-
   EngineState state_;
   SketchState sketch_;
   std::optional<JobKey> sketch_submitted_;
