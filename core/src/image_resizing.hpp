@@ -1,9 +1,12 @@
 // Private to core: resizing an Image with OpenCV, and the reduced copies of masks and lengths that
 // the stages working on a smaller copy (the analysis, the plan's search, the editor's sketch) make.
+// Only cv::resize into a buffer of the final size: the standalone cuda/ build compiles this with
+// the stand-in of tests/cuda/support/opencv2.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <opencv2/imgproc.hpp>
 
 #include "cv_bridge.hpp"
@@ -15,7 +18,7 @@ inline Image resized(const Image& src, int w, int h, int interpolation) {
   if (src.width() == w && src.height() == h) return src;
   Image out(w, h, src.channels(), src.type());
   cv::Mat dst = as_mat(out);
-  cv::resize(as_mat(src), dst, dst.size(), 0, 0, interpolation);
+  cv::resize(as_mat(src), dst, cv::Size(w, h), 0, 0, interpolation);
   return out;
 }
 
@@ -23,9 +26,12 @@ inline Image resized(const Image& src, int w, int h, int interpolation) {
 // what must stay whole (set where any covered pixel was), 128 for half or more. Empty stays empty.
 inline Image reduced_mask(const Image& mask, int w, int h, int at_least) {
   if (mask.empty()) return mask;
-  cv::Mat out;
-  cv::resize(as_mat(mask), out, cv::Size(w, h), 0, 0, cv::INTER_AREA);
-  return to_image(out >= at_least);
+  Image out = resized(mask, w, h, cv::INTER_AREA);
+  for (int y = 0; y < h; ++y) {
+    std::uint8_t* m = out.row<std::uint8_t>(y);
+    for (int x = 0; x < w; ++x) m[x] = m[x] >= at_least ? 255 : 0;
+  }
+  return out;
 }
 
 // A length t of an image s long, at the scale of a copy ss long: rounded, within 1..4 ss (the
