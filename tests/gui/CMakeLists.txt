@@ -14,22 +14,24 @@ target_compile_options(retarget_gui_tests PRIVATE ${RETARGET_WARNINGS})
 target_include_directories(retarget_gui_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # support/
 gtest_discover_tests(retarget_gui_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
 
+# One at a time: two `xvfb-run -a` starting together can pick the same display number, and the
+# loser's editor finds no display.
 add_test(NAME gui_e2e_studio
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e_studio.sh $<TARGET_FILE:retarget-studio>
                  ${PROJECT_SOURCE_DIR}/resources/samples/dandelions.jpg)
-set_tests_properties(gui_e2e_studio PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "gui;e2e")
+set_tests_properties(gui_e2e_studio PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "gui;e2e" RESOURCE_LOCK xvfb)
 
 add_test(NAME gui_e2e_recovery
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e_recovery.sh $<TARGET_FILE:retarget-studio>
                  ${PROJECT_SOURCE_DIR}/resources/samples/dandelions.jpg)
-set_tests_properties(gui_e2e_recovery PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "gui;e2e")
+set_tests_properties(gui_e2e_recovery PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "gui;e2e" RESOURCE_LOCK xvfb)
 
 add_test(NAME gui_e2e_write_failures
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e_write_failures.sh $<TARGET_FILE:retarget-studio>
                  ${PROJECT_SOURCE_DIR}/resources/samples/dandelions.jpg)
-set_tests_properties(gui_e2e_write_failures PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "gui;e2e")
+set_tests_properties(gui_e2e_write_failures PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "gui;e2e" RESOURCE_LOCK xvfb)
 
 add_test(NAME gui_e2e_proxy
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e_proxy.sh $<TARGET_FILE:retarget-studio>
                  ${PROJECT_SOURCE_DIR}/resources/samples/dandelions.jpg)
-set_tests_properties(gui_e2e_proxy PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 LABELS "gui;e2e")
+set_tests_properties(gui_e2e_proxy PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 LABELS "gui;e2e" RESOURCE_LOCK xvfb)
